@@ -1,0 +1,1 @@
+# Google Benchmark programs; speed targets are checked here, never in unit tests.

@@ -1,0 +1,1 @@
+# aquaev_backend: sources are listed here as the module is written.

@@ -1,0 +1,1 @@
+# aquaev_eval: sources are listed here as the module is written.

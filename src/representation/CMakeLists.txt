@@ -1,0 +1,1 @@
+# aquaev_representation: sources are listed here as the module is written.
