@@ -1,0 +1,80 @@
+#pragma once
+/// \file One interface for every event input (ROS1 bag, Event Camera Dataset folder, HDF5), chosen
+/// by a factory from the input's content or an explicit format.
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "aquaev/core/params.hpp"
+#include "aquaev/core/types.hpp"
+
+namespace aquaev::io {
+
+/// Where to find the streams in an input and how to cut them into packets.
+struct SourceOptions {
+  std::string format = "auto";  ///< auto | rosbag | ecd | hdf5
+  std::string left_topic = "/davis_left/events";
+  std::string right_topic = "/davis_right/events";  ///< "" for monocular input
+  std::string imu_topic = "/davis_left/imu";        ///< "" for none
+  std::string gt_topic = "";                        ///< "" = auto-detect a pose topic, "none" = off
+  double packet_rate_hz = 60.0;                     ///< packets per second of data
+  bool follow_left_messages = false;  ///< one packet per left event message instead of a rate
+  double sort_window_ms = 5.0;        ///< out-of-order events within this window are re-sorted
+  bool drop_out_of_bounds = true;     ///< drop (and count) events outside the sensor size
+
+  template <class V>
+  void visit(V& v) {
+    params::choice(v, "format", format,
+                   {{"auto", std::string("auto")},
+                    {"rosbag", std::string("rosbag")},
+                    {"ecd", std::string("ecd")},
+                    {"hdf5", std::string("hdf5")}});
+    v("left_topic", left_topic);
+    v("right_topic", right_topic);
+    v("imu_topic", imu_topic);
+    v("gt_topic", gt_topic);
+    v("packet_rate_hz", packet_rate_hz, params::positive());
+    v("follow_left_messages", follow_left_messages);
+    v("sort_window_ms", sort_window_ms, params::non_negative());
+    v("drop_out_of_bounds", drop_out_of_bounds);
+  }
+  friend bool operator==(const SourceOptions&, const SourceOptions&) = default;
+};
+
+/// Sensor facts a source knows after opening.
+struct SourceInfo {
+  std::string format;
+  int width = 0, height = 0;  ///< sensor size (0 = unknown)
+  bool has_right = false, has_imu = false, has_ground_truth = false;
+  TimeNs t_begin_ns = 0, t_end_ns = 0;
+};
+
+/// Counted problems: never silent, never fatal unless the data is unusable.
+struct SourceStats {
+  std::uint64_t events_left = 0, events_right = 0, imu_samples = 0, poses = 0;
+  std::uint64_t resorted_events = 0;      ///< out-of-order events fixed inside the sort window
+  std::uint64_t dropped_late_events = 0;  ///< older than the sort window allows (dropped, counted)
+  std::uint64_t dropped_out_of_bounds = 0;
+  std::uint64_t empty_messages = 0;
+  std::uint64_t imu_gaps = 0;             ///< gaps longer than 5 sample periods
+};
+
+/// A lazy stream of stereo packets. Memory does not grow with the input's length.
+class EventSource {
+ public:
+  virtual ~EventSource() = default;
+  /// The next packet, or nullopt at the end of the input.
+  virtual std::optional<StereoEventPacket> next() = 0;
+  [[nodiscard]] virtual SourceInfo info() const = 0;
+  [[nodiscard]] virtual SourceStats stats() const = 0;
+};
+
+/// Opens `path` (a bag file, an ECD folder or an HDF5 file). Throws InputError with a clear
+/// message (e.g. a missing topic lists the topics that exist).
+std::unique_ptr<EventSource> open_event_source(const std::string& path,
+                                               const SourceOptions& options);
+
+}  // namespace aquaev::io
