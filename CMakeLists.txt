@@ -22,7 +22,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 # ---- Modules (dependencies run one way: apps -> pipeline -> backend/frontend/representation -> core;
 #      io, sim, eval -> core) -----------------------------------------------------------------------
-set(AQUAEV_MODULES core io eval representation frontend backend sim pipeline)
+set(AQUAEV_MODULES core viz io eval representation frontend backend sim pipeline)
 foreach(module IN LISTS AQUAEV_MODULES)
   add_subdirectory(src/${module})
 endforeach()
@@ -34,4 +34,7 @@ if(AQUAEV_BUILD_TESTS)
 endif()
 if(AQUAEV_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(AQUAEV_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()

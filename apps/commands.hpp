@@ -7,5 +7,15 @@
 namespace aquaev::app {
 
 void add_config_command(CLI::App& app);
+void add_run_command(CLI::App& app);
+void add_inspect_command(CLI::App& app);
+void add_eval_command(CLI::App& app);
+void add_simulate_command(CLI::App& app);
+void add_tracks_command(CLI::App& app);
+void add_tau_curve_command(CLI::App& app);
+/// `aquaev bench`: the parent; each kind registers itself with one add_bench_<kind>.
+void add_bench_command(CLI::App& app);
+void add_bench_representation(CLI::App& bench);
+void add_bench_frontend(CLI::App& bench);
 
 }  // namespace aquaev::app

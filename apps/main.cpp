@@ -17,7 +17,14 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.fallthrough(false);
 
+  aquaev::app::add_run_command(app);
   aquaev::app::add_config_command(app);
+  aquaev::app::add_inspect_command(app);
+  aquaev::app::add_eval_command(app);
+  aquaev::app::add_simulate_command(app);
+  aquaev::app::add_tracks_command(app);
+  aquaev::app::add_tau_curve_command(app);
+  aquaev::app::add_bench_command(app);
 
   try {
     app.parse(argc, argv);

@@ -1,1 +1,11 @@
-# aquaev_backend: sources are listed here as the module is written.
+# aquaev_backend: triangulation, IMU pre-integration, Ceres factors, sliding-window estimator.
+aquaev_add_library(backend
+  SOURCES
+    triangulation.cpp
+    preintegration.cpp
+    factors.cpp
+    marginalization.cpp
+    initialization.cpp
+    estimator.cpp
+  DEPS aquaev::core Eigen3::Eigen Ceres::ceres ${OpenCV_LIBS}
+)

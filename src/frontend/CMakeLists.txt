@@ -1,1 +1,18 @@
-# aquaev_frontend: sources are listed here as the module is written.
+# aquaev_frontend: temporal KLT tracking and disparity-prior stereo matching on time surfaces.
+aquaev_add_library(frontend
+  SOURCES
+    disparity_prior.cpp
+    feature_tracker.cpp
+    frontend.cpp
+    pyramid.cpp
+    stereo_matcher.cpp
+  DEPS aquaev::core ${OpenCV_LIBS}
+)
+
+# aquaev_frontend_synthetic: the textured-plane stereo scene used by the front end's tests and
+# benchmarks (a fixture, not part of the pipeline).
+aquaev_add_library(frontend_synthetic
+  SOURCES
+    synthetic_scene.cpp
+  DEPS aquaev::frontend aquaev::core ${OpenCV_LIBS}
+)

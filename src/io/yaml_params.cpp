@@ -5,9 +5,8 @@
 #include <set>
 #include <sstream>
 
-#include <yaml-cpp/yaml.h>
-
 #include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
 
 namespace aquaev::io {
 
@@ -30,9 +29,10 @@ std::string join(const std::vector<std::string>& items) {
 
 struct YamlParamReader::Impl {
   std::string source;
+  bool from_file = false;  // messages then start with "FILE:LINE: "
   struct Level {
     YAML::Node map;
-    std::string path;                 // "frontend.klt" ("" at the top)
+    std::string path;                // "frontend.klt" ("" at the top)
     std::set<std::string> consumed;  // keys visited at this level
   };
   std::vector<Level> stack;
@@ -51,8 +51,17 @@ struct YamlParamReader::Impl {
     return n;
   }
 
+  /// "FILE:LINE: " for a file source (line of `n`, 1-based), "" for text given in code.
+  [[nodiscard]] std::string where(const YAML::Node& n) const {
+    if (!from_file) return {};
+    const auto mark = n.Mark();
+    if (mark.is_null()) return source + ": ";
+    return fmt::format("{}:{}: ", source, mark.line + 1);
+  }
+
   [[noreturn]] void fail(std::string_view key, const std::string& expected, const YAML::Node& n) {
-    throw ConfigError(fmt::format("{}: expected {}, got {}", path_of(key), expected, show(n)));
+    throw ConfigError(
+        fmt::format("{}{}: expected {}, got {}", where(n), path_of(key), expected, show(n)));
   }
 
   void check_unknown(const Level& level) const {
@@ -61,9 +70,9 @@ struct YamlParamReader::Impl {
       const auto key = kv.first.as<std::string>();
       if (level.consumed.count(key) == 0) {
         std::vector<std::string> known(level.consumed.begin(), level.consumed.end());
-        const std::string where = level.path.empty() ? key : level.path + "." + key;
-        throw ConfigError(fmt::format("{}: unknown key{} (known here: {})", where,
-                                      source.empty() ? "" : " in " + source, join(known)));
+        const std::string path = level.path.empty() ? key : level.path + "." + key;
+        throw ConfigError(
+            fmt::format("{}{}: unknown key (known here: {})", where(kv.first), path, join(known)));
       }
     }
   }
@@ -93,7 +102,8 @@ YamlParamReader::YamlParamReader(const std::string& text, std::string source)
     throw ConfigError(fmt::format("{}: not valid YAML: {}", impl_->source, e.what()));
   }
   if (root && !root.IsNull() && !root.IsMap()) {
-    throw ConfigError(fmt::format("{}: expected a map of sections at the top level", impl_->source));
+    throw ConfigError(
+        fmt::format("{}: expected a map of sections at the top level", impl_->source));
   }
   impl_->stack.push_back({root, "", {}});
 }
@@ -105,7 +115,12 @@ YamlParamReader YamlParamReader::from_file(const std::string& path) {
   if (!in) throw InputError(fmt::format("cannot read configuration file '{}'", path));
   std::stringstream ss;
   ss << in.rdbuf();
-  return YamlParamReader(ss.str(), path);
+  return YamlParamReader(ss.str(), path, FileTag{});
+}
+
+YamlParamReader::YamlParamReader(const std::string& text, std::string path, FileTag)
+    : YamlParamReader(text, std::move(path)) {
+  impl_->from_file = true;
 }
 
 namespace {
@@ -171,7 +186,7 @@ void YamlParamReader::operator()(std::string_view key, std::vector<double>& v,
   auto n = impl_->find(key);
   if (!n) return;
   std::string expected = "a list of numbers";
-  if (!r.unbounded()) expected += " " + r.describe();
+  if (!r.unbounded()) expected.append(" ").append(r.describe());
   if (!n.IsSequence()) impl_->fail(key, expected, n);
   std::vector<double> tmp;
   for (const auto& e : n) {

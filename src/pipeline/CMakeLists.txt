@@ -1,4 +1,13 @@
-# aquaev_pipeline: the running system. Header-only (the configuration aggregate) until Odometry lands.
-add_library(aquaev_pipeline INTERFACE)
-add_library(aquaev::pipeline ALIAS aquaev_pipeline)
-target_link_libraries(aquaev_pipeline INTERFACE aquaev::core)
+# aquaev_pipeline: Odometry (no files, no threads but the tau worker it owns).
+aquaev_add_library(pipeline
+  SOURCES
+    odometry.cpp
+  DEPS aquaev::core aquaev::representation aquaev::frontend aquaev::backend
+)
+# aquaev_pipeline_run: whole-input runs that write the run's files (apps and benchmarks use it).
+aquaev_add_library(pipeline_run
+  SOURCES
+    run.cpp
+  DEPS aquaev::pipeline aquaev::io aquaev::eval nlohmann_json::nlohmann_json
+  PRIVATE_DEPS fmt::fmt
+)

@@ -1,1 +1,19 @@
-# aquaev_sim: sources are listed here as the module is written.
+# aquaev_sim: the simulator itself (core only). aquaev_sim_io: the dataset writer (bag, TUM, Kalibr,
+# info.json, preview PNGs) on top of io.
+aquaev_add_library(sim
+  SOURCES
+    trajectory.cpp
+    floor.cpp
+    renderer.cpp
+    event_camera.cpp
+    simulator.cpp
+  DEPS aquaev::core Threads::Threads
+)
+
+aquaev_add_library(sim_io
+  SOURCES
+    dataset_writer.cpp
+  DEPS aquaev::sim aquaev::io
+  PRIVATE_DEPS ${OpenCV_LIBS} fmt::fmt nlohmann_json::nlohmann_json
+)
+target_compile_definitions(aquaev_sim_io PRIVATE AQUAEV_SOURCE_DIR="${AQUAEV_SOURCE_DIR}")

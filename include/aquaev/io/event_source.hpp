@@ -15,15 +15,22 @@ namespace aquaev::io {
 
 /// Where to find the streams in an input and how to cut them into packets.
 struct SourceOptions {
-  std::string format = "auto";  ///< auto | rosbag | ecd | hdf5
-  std::string left_topic = "/davis_left/events";
-  std::string right_topic = "/davis_right/events";  ///< "" for monocular input
+  std::string format = "auto";                      ///< auto | rosbag | ecd | hdf5
+  std::string left_topic = "/davis_left/events";    ///< "" = the first event topic (bags)
+  std::string right_topic = "/davis_right/events";  ///< "" for monocular input; absent in the
+                                                    ///< input = monocular (said in info());
+                                                    ///< HDF5 DSEC/TUM-VIE: the right file
   std::string imu_topic = "/davis_left/imu";        ///< "" for none
   std::string gt_topic = "";                        ///< "" = auto-detect a pose topic, "none" = off
   double packet_rate_hz = 60.0;                     ///< packets per second of data
   bool follow_left_messages = false;  ///< one packet per left event message instead of a rate
   double sort_window_ms = 5.0;        ///< out-of-order events within this window are re-sorted
   bool drop_out_of_bounds = true;     ///< drop (and count) events outside the sensor size
+  double max_lookahead_ms = 500.0;    ///< cut a packet anyway when left data is this far ahead
+                                      ///< of it (a stalled stream cannot make memory grow)
+  double imu_gap_periods = 5.0;      ///< an IMU step longer than this many nominal periods is a gap
+  double max_empty_gap_ms = 1000.0;  ///< a longer stretch without any data is skipped (counted)
+                                     ///< instead of filled with empty packets
 
   template <class V>
   void visit(V& v) {
@@ -40,6 +47,9 @@ struct SourceOptions {
     v("follow_left_messages", follow_left_messages);
     v("sort_window_ms", sort_window_ms, params::non_negative());
     v("drop_out_of_bounds", drop_out_of_bounds);
+    v("max_lookahead_ms", max_lookahead_ms, params::non_negative());
+    v("imu_gap_periods", imu_gap_periods, params::greater_than(1.0));
+    v("max_empty_gap_ms", max_empty_gap_ms, params::positive());
   }
   friend bool operator==(const SourceOptions&, const SourceOptions&) = default;
 };
@@ -50,6 +60,10 @@ struct SourceInfo {
   int width = 0, height = 0;  ///< sensor size (0 = unknown)
   bool has_right = false, has_imu = false, has_ground_truth = false;
   TimeNs t_begin_ns = 0, t_end_ns = 0;
+  /// The streams used, e.g. "/davis_left/events"; empty when absent.
+  std::string left_name, right_name, imu_name, gt_name;
+  /// One line for people: what was found and chosen, "monocular" when there is no right stream.
+  std::string summary;
 };
 
 /// Counted problems: never silent, never fatal unless the data is unusable.
@@ -59,7 +73,11 @@ struct SourceStats {
   std::uint64_t dropped_late_events = 0;  ///< older than the sort window allows (dropped, counted)
   std::uint64_t dropped_out_of_bounds = 0;
   std::uint64_t empty_messages = 0;
-  std::uint64_t imu_gaps = 0;             ///< gaps longer than 5 sample periods
+  std::uint64_t imu_gaps = 0;          ///< gaps longer than imu_gap_periods sample periods
+  std::uint64_t imu_out_of_order = 0;  ///< IMU samples that arrived out of time order (re-sorted)
+  std::uint64_t messages = 0;          ///< input messages (or text lines) read
+  std::uint64_t packets = 0;           ///< packets returned by next()
+  std::uint64_t skipped_gaps = 0;      ///< stretches longer than max_empty_gap_ms skipped
 };
 
 /// A lazy stream of stereo packets. Memory does not grow with the input's length.

@@ -1,7 +1,8 @@
 #pragma once
 /// \file Reads option structs from YAML strictly: unknown keys, wrong types and out-of-range values
-/// are ConfigError with the key's path, e.g. `frontend.max_features: expected a positive integer,
-/// got "abc"`. Keys absent from the file keep the struct's defaults.
+/// are ConfigError with the key's path, e.g. `my.yaml:12: frontend.max_features: expected a
+/// positive integer, got "abc"` (file and line only when read from a file). Keys absent from the
+/// file keep the struct's defaults. Comments are allowed anywhere. See docs/configuration.md.
 
 #include <cstdint>
 #include <memory>
@@ -45,6 +46,9 @@ class YamlParamReader {
   void finish();
 
  private:
+  struct FileTag {};
+  /// As the public constructor; messages then start with "FILE:LINE: ".
+  YamlParamReader(const std::string& text, std::string path, FileTag);
   bool enter(std::string_view key);
   void leave();
   struct Impl;

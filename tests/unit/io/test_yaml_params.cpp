@@ -1,6 +1,7 @@
-#include <gtest/gtest.h>
-
+#include <fstream>
 #include <sstream>
+
+#include <gtest/gtest.h>
 
 #include "aquaev/io/yaml_params.hpp"
 
@@ -69,8 +70,7 @@ TEST(YamlParams, OutOfRangeNamesKeyPath) {
             "frontend.max_features: expected a positive integer, got \"0\"");
   EXPECT_EQ(error_of("frontend:\n  eps_fb_px: -1\n"),
             "frontend.eps_fb_px: expected a positive number, got \"-1\"");
-  EXPECT_EQ(error_of("taus: [0.1, -2]\n"),
-            "taus: expected a list of numbers positive, got \"-2\"");
+  EXPECT_EQ(error_of("taus: [0.1, -2]\n"), "taus: expected a list of numbers positive, got \"-2\"");
 }
 
 TEST(YamlParams, UnknownKeysAreErrors) {
@@ -104,6 +104,49 @@ TEST(YamlParams, PrintedConfigReadsBackEqual) {
 
 TEST(YamlParams, InvalidYamlIsConfigError) {
   EXPECT_NE(error_of("frontend: [1, 2\n").find("not valid YAML"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace aquaev
+
+namespace aquaev {
+namespace {
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const std::string path = testing::TempDir() + "/aquaev_yaml_" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(YamlParamsFile, MessagesNameFileAndLine) {
+  const auto path = write_temp("bad.yaml",
+                               "# a comment line\nfrontend:\n  eps_fb_px: 0.7  # inline comment\n"
+                               "  max_features: abc\n");
+  Outer o;
+  try {
+    io::load_yaml_file(path, o);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              path + ":4: frontend.max_features: expected a positive integer, got \"abc\"");
+  }
+  const auto unknown = write_temp("unknown.yaml", "serial: true\n\nfrontend:\n  max_featurs: 3\n");
+  try {
+    io::load_yaml_file(unknown, o);
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(unknown + ":4: frontend.max_featurs: unknown key"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(YamlParamsFile, CommentsAreAcceptedAndMissingFileIsInputError) {
+  const auto path = write_temp("ok.yaml", "# header\n\nfrontend:  # section\n  max_features: 9\n");
+  Outer o;
+  io::load_yaml_file(path, o);
+  EXPECT_EQ(o.frontend.max_features, 9);
+  EXPECT_THROW(io::load_yaml_file(testing::TempDir() + "/aquaev_yaml_none.yaml", o), InputError);
 }
 
 }  // namespace

@@ -1,0 +1,162 @@
+#pragma once
+/// \file The sliding-window stereo(-inertial) estimator: FrameTracks (+ IMU) in, pose out.
+///
+/// World frame: with an IMU, gravity is along -z of the world and the world origin is the first
+/// body position of the (first) initialisation, yaw that of the first body frame (the minimal
+/// rotation that aligns the estimated gravity with -z). Without an IMU the world is the first
+/// body frame. After a failure the estimator re-initialises from the last good pose, so the
+/// trajectory continues in the same world frame. See docs/backend.md.
+
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "aquaev/backend/factors.hpp"
+#include "aquaev/backend/options.hpp"
+#include "aquaev/backend/preintegration.hpp"
+#include "aquaev/core/camera.hpp"
+#include "aquaev/core/frame_tracks.hpp"
+#include "aquaev/core/types.hpp"
+
+namespace aquaev::backend {
+
+/// What the estimator is doing.
+enum class TrackingState {
+  kInitializing,  ///< waiting for enough stereo depth, or aligning with the IMU
+  kTracking,      ///< pose is estimated
+  kLost,          ///< a failure was detected at this frame; the estimator was reset
+};
+
+/// Short name of a state ("initializing", "tracking", "lost").
+const char* to_string(TrackingState s);
+
+/// Per-frame output of Estimator::add_frame.
+struct FrameResult {
+  TimeNs t_ns = 0;
+  TrackingState state = TrackingState::kInitializing;
+  bool pose_valid = false;  ///< true when T_w_b is an estimate for this frame
+  Eigen::Isometry3d T_w_b = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d v_w = Eigen::Vector3d::Zero();
+  Eigen::Vector3d ba = Eigen::Vector3d::Zero();
+  Eigen::Vector3d bg = Eigen::Vector3d::Zero();
+  int features = 0;      ///< features in the frame
+  int stereo = 0;        ///< features with a right match
+  int triangulated = 0;  ///< features whose landmark has a depth
+  int new_depths = 0;    ///< landmarks that received a depth at this frame
+  int landmarks_in_solve = 0;
+  bool keyframe = false;
+  double solve_ms = 0.0;
+  int solver_iterations = 0;
+  double reproj_rms_px = 0.0;
+  int reinitialisations = 0;  ///< total so far
+  std::string failure;        ///< reason when state == kLost
+};
+
+/// Cumulative counters.
+struct EstimatorStats {
+  int frames = 0;
+  int keyframes = 0;
+  int marginalisations = 0;
+  int dropped_frames = 0;  ///< non-keyframes removed from the window
+  int reinitialisations = 0;
+  int failures_few_tracks = 0;
+  int failures_reprojection = 0;
+  int failures_jump = 0;
+  int failures_velocity_bias = 0;
+  int imu_alignments = 0;
+  int imu_alignment_rejections = 0;
+  double total_solve_ms = 0.0;
+};
+
+/// A landmark for map export.
+struct MapPoint {
+  std::uint64_t id = 0;
+  Eigen::Vector3d p_w = Eigen::Vector3d::Zero();
+  int observations = 0;
+};
+
+/// Sliding-window optimisation over keyframes with stereo reprojection factors, optional IMU
+/// pre-integration factors and a marginalisation prior. Deterministic for the same input when
+/// solver.num_threads == 1 and the time budget is not reached.
+class Estimator {
+ public:
+  Estimator(StereoRig rig, BackendOptions options);
+  ~Estimator();
+  Estimator(const Estimator&) = delete;
+  Estimator& operator=(const Estimator&) = delete;
+
+  /// Processes one frame. `imu_since_last_frame`: samples (IMU clock) after the previous call's
+  /// samples, up to at least this frame's time if possible; ignored when use_imu is false.
+  FrameResult add_frame(const FrameTracks& frame,
+                        const std::vector<ImuSample>& imu_since_last_frame);
+
+  /// Landmarks: those that left the window (archived with their last estimate) and the current.
+  [[nodiscard]] std::vector<MapPoint> map_points() const;
+  [[nodiscard]] const EstimatorStats& stats() const { return stats_; }
+  [[nodiscard]] TrackingState state() const { return state_; }
+  [[nodiscard]] const BackendOptions& options() const { return opt_; }
+  /// Window size now (frames).
+  [[nodiscard]] int window_frames() const { return static_cast<int>(window_.size()); }
+
+ private:
+  struct Frame;
+  struct Landmark;
+
+  void append_imu(const std::vector<ImuSample>& imu);
+  std::unique_ptr<Preintegration> integrate_to(TimeNs t_cam_ns, const Frame* prev) const;
+  void trim_imu(TimeNs t_imu_ns);
+  bool try_start(std::unique_ptr<Frame> f, FrameResult& res);
+  void predict(Frame& f) const;
+  void refine_with_pnp(Frame& f) const;
+  void add_observations(Frame& f);
+  bool decide_keyframe(const Frame& f) const;
+  int seed_depths();
+  void repropagate_if_needed();
+  /// Full window solve, or (motion_only) the newest frame's state against fixed landmarks.
+  void solve(FrameResult& res, bool motion_only);
+  bool align_imu();
+  std::string check_failure(const FrameResult& res, const Frame& prev, const Frame& cur);
+  struct VisualFactor;
+  void visual_factors(Landmark& l, std::vector<VisualFactor>& out) const;
+  [[nodiscard]] std::unique_ptr<ceres::LossFunction> make_loss() const;
+  [[nodiscard]] std::unique_ptr<ceres::CostFunction> make_gauge() const;
+  void remove_unobserved();
+  void marginalize_oldest();
+  void drop_frame(std::size_t index);
+  void reanchor_or_remove(std::uint64_t removed_frame_id, std::size_t removed_index);
+  void reset_after_failure(const Eigen::Isometry3d& last_good);
+  [[nodiscard]] bool landmark_usable(const Landmark& l) const;
+  [[nodiscard]] Eigen::Vector3d landmark_world(const Landmark& l) const;
+  [[nodiscard]] const Frame* frame_by_id(std::uint64_t id) const;
+  [[nodiscard]] std::size_t index_of(std::uint64_t id) const;
+  [[nodiscard]] Eigen::Vector3d gravity() const;
+  void fill_result(const Frame& f, FrameResult& res) const;
+
+  StereoRig rig_;
+  BackendOptions opt_;
+  TrackingState state_ = TrackingState::kInitializing;
+  bool imu_active_ = false;  ///< IMU factors are used (after alignment)
+  std::deque<std::unique_ptr<Frame>> window_;
+  std::map<std::uint64_t, Landmark> landmarks_;
+  std::shared_ptr<MarginalPrior> prior_;
+  bool have_gauge_ = false;
+  Eigen::Matrix<double, 7, 1> gauge_pose_;
+  std::vector<ImuSample> imu_;  ///< samples from just before the newest frame on
+  Eigen::Isometry3d start_pose_ = Eigen::Isometry3d::Identity();  ///< pose of the next init
+  Eigen::Vector3d start_ba_ = Eigen::Vector3d::Zero(), start_bg_ = Eigen::Vector3d::Zero();
+  bool ever_aligned_ = false;
+  Eigen::Isometry3d last_good_pose_ = Eigen::Isometry3d::Identity();
+  bool have_last_good_ = false;
+  double outlier_ratio_ = 0.0;
+  std::uint64_t next_frame_id_ = 0;
+  std::vector<MapPoint> archive_;
+  EstimatorStats stats_;
+};
+
+}  // namespace aquaev::backend

@@ -1,0 +1,180 @@
+#pragma once
+/// \file Options of the back end (the `backend` section of the configuration). Defaults and
+/// meaning are documented in docs/backend.md.
+
+#include <cstdint>
+
+#include "aquaev/core/params.hpp"
+
+namespace aquaev::backend {
+
+/// Which stereo observation of a track gives its depth (paper Sec. III-D.2).
+enum class TriangulationMode {
+  kLatestFirst,  ///< walk the history newest -> oldest, use the most recent valid stereo match
+  kFirstOnly,    ///< ESIO baseline: only the first observation of the track may give its depth
+};
+
+/// Two-view (stereo) triangulation and its acceptance gates.
+struct TriangulationOptions {
+  TriangulationMode mode = TriangulationMode::kLatestFirst;
+  double z_min_m = 0.2;        ///< depth gate (left camera z) lower bound [m]
+  double z_max_m = 20.0;       ///< depth gate upper bound [m]
+  double max_reproj_px = 2.0;  ///< both-view reprojection gate [px]
+
+  template <class V>
+  void visit(V& v) {
+    params::choice(v, "mode", mode,
+                   {{"latest_first", TriangulationMode::kLatestFirst},
+                    {"first_only", TriangulationMode::kFirstOnly}});
+    v("z_min_m", z_min_m, params::positive());
+    v("z_max_m", z_max_m, params::positive());
+    v("max_reproj_px", max_reproj_px, params::positive());
+  }
+  friend bool operator==(const TriangulationOptions&, const TriangulationOptions&) = default;
+};
+
+/// IMU pre-integration.
+struct ImuOptions {
+  double gravity_mps2 = 9.81;           ///< magnitude of gravity [m/s^2]
+  double repropagate_gyro_bias = 2e-3;  ///< re-integrate when bg moved more than this [rad/s]
+  double repropagate_acc_bias = 5e-2;   ///< re-integrate when ba moved more than this [m/s^2]
+  double noise_scale = 1.0;             ///< multiplies the rig's noise densities
+
+  template <class V>
+  void visit(V& v) {
+    v("gravity_mps2", gravity_mps2, params::positive());
+    v("repropagate_gyro_bias", repropagate_gyro_bias, params::positive());
+    v("repropagate_acc_bias", repropagate_acc_bias, params::positive());
+    v("noise_scale", noise_scale, params::positive());
+  }
+  friend bool operator==(const ImuOptions&, const ImuOptions&) = default;
+};
+
+/// Robust kernel on the reprojection residuals.
+enum class RobustLoss { kNone, kHuber, kCauchy };
+
+/// Ceres solve of the sliding window.
+struct SolverOptions {
+  int max_iterations = 8;          ///< Levenberg-Marquardt iterations per solve
+  double max_solve_time_s = 0.05;  ///< wall-clock budget per solve [s]
+  int num_threads = 1;             ///< 1 keeps the result deterministic
+  RobustLoss loss = RobustLoss::kHuber;
+  double loss_scale_px = 1.5;      ///< robust kernel scale [px]
+  double pixel_sigma = 1.0;        ///< reprojection noise [px]
+  bool solve_every_frame = false;  ///< false: full window solve on keyframes, motion-only otherwise
+
+  template <class V>
+  void visit(V& v) {
+    v("max_iterations", max_iterations, params::at_least(1));
+    v("max_solve_time_s", max_solve_time_s, params::positive());
+    v("num_threads", num_threads, params::at_least(1));
+    params::choice(v, "loss", loss,
+                   {{"none", RobustLoss::kNone},
+                    {"huber", RobustLoss::kHuber},
+                    {"cauchy", RobustLoss::kCauchy}});
+    v("loss_scale_px", loss_scale_px, params::positive());
+    v("pixel_sigma", pixel_sigma, params::positive());
+    v("solve_every_frame", solve_every_frame);
+  }
+  friend bool operator==(const SolverOptions&, const SolverOptions&) = default;
+};
+
+/// Sliding window and keyframe policy.
+struct WindowOptions {
+  int size = 10;                       ///< keyframes kept in the window
+  double keyframe_parallax_px = 10.0;  ///< mean parallax to the last keyframe that makes a keyframe
+  int keyframe_min_tracks = 40;        ///< fewer tracks shared with the last keyframe -> keyframe
+  int max_landmarks = 250;   ///< landmarks in a solve (newest frame's first, then most observed)
+  int min_observations = 2;  ///< observations (incl. stereo) for a landmark to enter a solve
+  bool marginalize = true;   ///< false: drop the oldest keyframe without a prior
+  double keyframe_max_interval_s = 1.0;  ///< a keyframe at least this often [s]
+  double outlier_px = 5.0;    ///< after a solve, a landmark with a larger error loses its depth
+  double gauge_weight = 1e3;  ///< sqrt information of the first pose's prior [1/m, 1/rad]
+
+  template <class V>
+  void visit(V& v) {
+    v("size", size, params::at_least(2));
+    v("keyframe_parallax_px", keyframe_parallax_px, params::non_negative());
+    v("keyframe_min_tracks", keyframe_min_tracks, params::non_negative());
+    v("max_landmarks", max_landmarks, params::at_least(1));
+    v("min_observations", min_observations, params::at_least(1));
+    v("marginalize", marginalize);
+    v("keyframe_max_interval_s", keyframe_max_interval_s, params::positive());
+    v("outlier_px", outlier_px, params::positive());
+    v("gauge_weight", gauge_weight, params::positive());
+  }
+  friend bool operator==(const WindowOptions&, const WindowOptions&) = default;
+};
+
+/// (Re-)initialisation: stereo map + PnP, and with an IMU a visual-inertial alignment.
+struct InitOptions {
+  int min_stereo_points = 20;      ///< triangulated stereo points needed in the first frame
+  int imu_alignment_frames = 8;    ///< frames of visual tracking before the IMU alignment
+  int pnp_min_inliers = 12;        ///< PnP RANSAC inliers that accept a pose
+  double pnp_reproj_px = 3.0;      ///< PnP RANSAC inlier threshold [px]
+  int pnp_iterations = 100;        ///< PnP RANSAC iterations
+  std::int64_t pnp_seed = 12345;   ///< RANSAC random seed (fixed: deterministic results)
+  double max_gravity_error = 0.3;  ///< | |g_est| - g | / g above this rejects the alignment
+
+  template <class V>
+  void visit(V& v) {
+    v("min_stereo_points", min_stereo_points, params::at_least(3));
+    v("imu_alignment_frames", imu_alignment_frames, params::at_least(2));
+    v("pnp_min_inliers", pnp_min_inliers, params::at_least(4));
+    v("pnp_reproj_px", pnp_reproj_px, params::positive());
+    v("pnp_iterations", pnp_iterations, params::at_least(1));
+    v("pnp_seed", pnp_seed, params::at_least(1));
+    v("max_gravity_error", max_gravity_error, params::positive());
+  }
+  friend bool operator==(const InitOptions&, const InitOptions&) = default;
+};
+
+/// Failure detection thresholds; a failure resets the estimator (re-initialisation).
+struct FailureOptions {
+  int min_tracked_landmarks = 8;   ///< landmarks with depth observed in the newest frame
+  double max_reproj_rms_px = 6.0;  ///< RMS reprojection error after the solve [px]
+  double max_velocity_mps = 10.0;  ///< |v_w| [m/s]
+  double max_acc_bias = 2.0;       ///< |ba| [m/s^2]
+  double max_gyro_bias = 0.5;      ///< |bg| [rad/s]
+  double max_jump_m = 1.0;         ///< translation between consecutive frames [m]
+  double max_jump_rad = 0.5;       ///< rotation between consecutive frames [rad]
+  double max_outlier_ratio = 0.5;  ///< fraction of reprojection residuals above outlier_px
+
+  template <class V>
+  void visit(V& v) {
+    v("min_tracked_landmarks", min_tracked_landmarks, params::at_least(0));
+    v("max_reproj_rms_px", max_reproj_rms_px, params::positive());
+    v("max_velocity_mps", max_velocity_mps, params::positive());
+    v("max_acc_bias", max_acc_bias, params::positive());
+    v("max_gyro_bias", max_gyro_bias, params::positive());
+    v("max_jump_m", max_jump_m, params::positive());
+    v("max_jump_rad", max_jump_rad, params::positive());
+    v("max_outlier_ratio", max_outlier_ratio, params::in(0.0, 1.0));
+  }
+  friend bool operator==(const FailureOptions&, const FailureOptions&) = default;
+};
+
+/// Everything the back end reads (configuration section `backend`).
+struct BackendOptions {
+  bool use_imu = true;  ///< false: stereo events only (constant-velocity/PnP prediction)
+  TriangulationOptions triangulation;
+  ImuOptions imu;
+  SolverOptions solver;
+  WindowOptions window;
+  InitOptions init;
+  FailureOptions failure;
+
+  template <class V>
+  void visit(V& v) {
+    v("use_imu", use_imu);
+    v.section("triangulation", triangulation);
+    v.section("imu", imu);
+    v.section("solver", solver);
+    v.section("window", window);
+    v.section("init", init);
+    v.section("failure", failure);
+  }
+  friend bool operator==(const BackendOptions&, const BackendOptions&) = default;
+};
+
+}  // namespace aquaev::backend

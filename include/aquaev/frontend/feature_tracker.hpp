@@ -1,0 +1,66 @@
+#pragma once
+/// \file Feature detection and temporal KLT tracking on the left time surface.
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "aquaev/core/camera.hpp"
+#include "aquaev/frontend/options.hpp"
+#include "aquaev/frontend/pyramid.hpp"
+
+namespace aquaev::frontend {
+
+/// One feature of the current frame.
+struct Track {
+  std::uint64_t id = 0;                          ///< unique per tracker instance, increasing
+  cv::Point2f uv;                                ///< distorted pixel on the left time surface
+  Eigen::Vector2d xn = Eigen::Vector2d::Zero();  ///< undistorted normalized coordinates
+  int age = 0;  ///< frames tracked so far (0 = detected in this frame)
+};
+
+/// Counts and timings of one FeatureTracker::process call.
+struct TrackerStats {
+  int previous = 0;         ///< features entering the frame
+  int tracked = 0;          ///< survived KLT, forward-backward, border and RANSAC
+  int klt_failed = 0;       ///< KLT status 0 (lost), left the image border or undistortion failed
+  int fb_rejected = 0;      ///< forward-backward error above eps_fb_px
+  int ransac_rejected = 0;  ///< outliers of the fundamental-matrix RANSAC
+  int thinned = 0;          ///< dropped for being too close to an older track
+  int detected = 0;         ///< new features
+  double klt_ms = 0, ransac_ms = 0, detect_ms = 0;
+};
+
+/// Detects Shi-Tomasi corners on the left time surface and tracks them from frame to frame with
+/// pyramidal KLT, a forward-backward check and fundamental-matrix RANSAC on undistorted pixels.
+class FeatureTracker {
+ public:
+  FeatureTracker(const TrackerOptions& options, std::shared_ptr<const CameraModel> camera);
+
+  /// Tracks the previous frame's features into `image` (whose pyramid is `pyramid`, built with a
+  /// spec covering options.klt), drops outliers, thins by age (oldest kept first) and tops up
+  /// with new detections. The pyramid is kept (shallow copy) as the next frame's reference.
+  TrackerStats process(const cv::Mat& image, const Pyramid& pyramid);
+
+  /// Features of the last processed frame.
+  [[nodiscard]] const std::vector<Track>& tracks() const { return tracks_; }
+  /// Forgets all features (ids keep increasing).
+  void reset();
+
+ private:
+  void track_temporal(const Pyramid& pyramid, TrackerStats& stats);
+  void reject_ransac(std::vector<Eigen::Vector2d>& prev_xn, TrackerStats& stats);
+  void thin_and_detect(const cv::Mat& image, TrackerStats& stats);
+
+  TrackerOptions opt_;
+  std::shared_ptr<const CameraModel> camera_;
+  Pyramid prev_pyramid_;
+  std::vector<Track> tracks_;
+  std::uint64_t next_id_ = 0;
+  cv::Mat mask_;
+};
+
+}  // namespace aquaev::frontend

@@ -1,0 +1,104 @@
+#pragma once
+/// \file Options of the stereo front end (temporal tracking on the left time surface and
+/// left->right stereo matching with the adaptive disparity prior, paper Sec. III-D.1).
+/// docs/frontend.md explains every field and its default.
+
+#include "aquaev/core/params.hpp"
+
+namespace aquaev::frontend {
+
+/// Pyramidal Lucas-Kanade settings (cv::calcOpticalFlowPyrLK).
+struct KltOptions {
+  int win_size = 15;                ///< square window side [px]
+  int max_level = 2;                ///< pyramid levels above the full image
+  int max_iterations = 30;          ///< per level
+  double epsilon = 0.01;            ///< stop when the update is below this [px]
+  double min_eig_threshold = 1e-4;  ///< cv::calcOpticalFlowPyrLK minEigThreshold
+
+  template <class V>
+  void visit(V& v) {
+    v("win_size", win_size, params::at_least(5));
+    v("max_level", max_level, params::in(0, 8));
+    v("max_iterations", max_iterations, params::at_least(1));
+    v("epsilon", epsilon, params::positive());
+    v("min_eig_threshold", min_eig_threshold, params::positive());
+  }
+  friend bool operator==(const KltOptions&, const KltOptions&) = default;
+};
+
+/// Left-camera feature detection and temporal tracking.
+struct TrackerOptions {
+  int max_features = 250;            ///< target number of tracked features per frame
+  double min_distance_px = 12.0;     ///< minimum spacing between features (detection and thinning)
+  double quality_level = 0.01;       ///< Shi-Tomasi quality relative to the best corner
+  int block_size = 3;                ///< Shi-Tomasi structure tensor block size
+  int border_px = 8;                 ///< features closer than this to the image border are dropped
+  double eps_fb_px = 1.0;            ///< temporal forward-backward tolerance [px]
+  bool ransac = true;                ///< fundamental-matrix RANSAC on undistorted pixels
+  double ransac_threshold_px = 1.0;  ///< RANSAC inlier distance [undistorted px]
+  double ransac_confidence = 0.99;
+  KltOptions klt;
+
+  template <class V>
+  void visit(V& v) {
+    v("max_features", max_features, params::at_least(1));
+    v("min_distance_px", min_distance_px, params::positive());
+    v("quality_level", quality_level, params::open_closed(0.0, 1.0));
+    v("block_size", block_size, params::at_least(2));
+    v("border_px", border_px, params::non_negative());
+    v("eps_fb_px", eps_fb_px, params::positive());
+    v("ransac", ransac);
+    v("ransac_threshold_px", ransac_threshold_px, params::positive());
+    v("ransac_confidence", ransac_confidence, params::open(0.0, 1.0));
+    v.section("klt", klt);
+  }
+  friend bool operator==(const TrackerOptions&, const TrackerOptions&) = default;
+};
+
+/// Where the stereo KLT starts: the adaptive disparity prior (paper Eqs. 17-19) or the left
+/// pixel position (ESIO's behaviour, for the ablation).
+enum class PriorMode { kAdaptive, kNone };
+
+/// Left->right stereo matching.
+struct StereoOptions {
+  PriorMode prior = PriorMode::kAdaptive;
+  /// Seed before any match exists (first frame, after a reset): the disparity of a point at this
+  /// depth along each left ray, through the rig's calibration. 0 = zero disparity. The default is
+  /// a downward-looking robot's typical altitude over a pool floor (docs/frontend.md).
+  double initial_depth_m = 1.0;
+  double eps_fb_px = 1.0;  ///< stereo forward-backward tolerance eps_fb [px]
+  /// Epipolar gate: distance of the right point from the left point's epipolar line, in
+  /// undistorted right pixels, from the calibrated T_cr_cl. 0 disables.
+  double max_epipolar_px = 3.0;
+  bool require_positive_depth = true;  ///< reject matches whose triangulated depth is <= 0
+  KltOptions klt;
+
+  template <class V>
+  void visit(V& v) {
+    params::choice(v, "prior", prior,
+                   {{"adaptive", PriorMode::kAdaptive}, {"none", PriorMode::kNone}});
+    v("initial_depth_m", initial_depth_m, params::non_negative());
+    v("eps_fb_px", eps_fb_px, params::positive());
+    v("max_epipolar_px", max_epipolar_px, params::non_negative());
+    v("require_positive_depth", require_positive_depth);
+    v.section("klt", klt);
+  }
+  friend bool operator==(const StereoOptions&, const StereoOptions&) = default;
+};
+
+/// The whole front end (`frontend:` section of the configuration).
+struct FrontendOptions {
+  TrackerOptions tracker;
+  StereoOptions stereo;
+  bool stereo_enabled = true;  ///< false: monocular output (no right pixels)
+
+  template <class V>
+  void visit(V& v) {
+    v.section("tracker", tracker);
+    v.section("stereo", stereo);
+    v("stereo_enabled", stereo_enabled);
+  }
+  friend bool operator==(const FrontendOptions&, const FrontendOptions&) = default;
+};
+
+}  // namespace aquaev::frontend

@@ -1,0 +1,81 @@
+#pragma once
+/// \file The running system: one process() per stereo event packet, a list of named stages
+/// (time surfaces -> tau -> front end -> back end). Owns and joins the tau worker.
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "aquaev/backend/estimator.hpp"
+#include "aquaev/core/camera.hpp"
+#include "aquaev/core/types.hpp"
+#include "aquaev/frontend/frontend.hpp"
+#include "aquaev/pipeline/config.hpp"
+#include "aquaev/representation/tau_controller.hpp"
+#include "aquaev/representation/time_surface.hpp"
+#include "aquaev/representation/ts_metric.hpp"
+
+namespace aquaev::pipeline {
+
+/// Everything known about one processed packet (one row of diagnostics.csv).
+struct FrameOutput {
+  TimeNs t_ns = 0;
+  bool tracked = false;   ///< the packet went through the front and back end
+  double tau_ms = 0.0;    ///< decay used for this frame's time surfaces
+  double metric = 0.0;    ///< M(tau) of the left time surface (NaN when not evaluated)
+  std::string tau_stage;  ///< "waiting" (for stage 1), "bayes_opt", "frozen" or "online"
+  int events_left = 0, events_right = 0;
+  int features = 0, stereo_matches = 0;
+  backend::FrameResult backend;
+  double ts_ms = 0.0, frontend_ms = 0.0, backend_ms = 0.0, total_ms = 0.0;
+};
+
+/// Stereo event odometry: feed packets in time order, read poses out.
+class Odometry {
+ public:
+  Odometry(const Config& config, const StereoRig& rig);
+  ~Odometry();
+  Odometry(const Odometry&) = delete;
+  Odometry& operator=(const Odometry&) = delete;
+
+  /// Processes one packet. Every event updates the time surfaces, even when the packet is too
+  /// sparse to be tracked.
+  FrameOutput process(const StereoEventPacket& packet);
+
+  /// Landmarks of the map so far.
+  [[nodiscard]] std::vector<backend::MapPoint> map_points() const;
+  [[nodiscard]] const backend::EstimatorStats& estimator_stats() const;
+  [[nodiscard]] const Config& config() const { return config_; }
+  /// The last rendered left/right time surfaces (for figures).
+  [[nodiscard]] const cv::Mat& time_surface_left() const { return ts_img_left_; }
+  [[nodiscard]] const cv::Mat& time_surface_right() const { return ts_img_right_; }
+
+ private:
+  void integrate_events(const StereoEventPacket& packet, FrameOutput& out);
+  bool choose_tau(TimeNs t_ref_ns, FrameOutput& out);  ///< false while stage 1 waits
+  void render_time_surfaces(TimeNs t_ref_ns, double tau_ms, FrameOutput& out);
+  void track(TimeNs t_ref_ns, FrameOutput& out);
+  void estimate(FrameOutput& out);
+  void update_tau_stage(const FrameOutput& out);
+
+  Config config_;
+  StereoRig rig_;
+  representation::TimeSurface ts_left_, ts_right_;
+  std::unique_ptr<representation::TauController> tau_;
+  representation::TsMetric metric_;  ///< M(tau) of each frame's left surface (diagnostics)
+  frontend::Frontend frontend_;
+  backend::Estimator estimator_;
+  cv::Mat ts_img_left_, ts_img_right_;
+  FrameTracks tracks_;
+  std::vector<ImuSample> imu_pending_;
+  TimeNs t_first_ns_ = -1;
+  int events_since_frame_ = 0;
+};
+
+/// The configuration as the pipeline will use it: in serial mode the tau worker runs inline and
+/// the back end's wall-clock budget is lifted (documented in docs/pipeline.md).
+Config effective_config(Config config);
+
+}  // namespace aquaev::pipeline

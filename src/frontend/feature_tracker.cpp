@@ -1,0 +1,160 @@
+#include "aquaev/frontend/feature_tracker.hpp"
+
+#include <algorithm>
+#include <numeric>
+#include <utility>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+#include "stopwatch.hpp"
+
+namespace aquaev::frontend {
+
+FeatureTracker::FeatureTracker(const TrackerOptions& options,
+                               std::shared_ptr<const CameraModel> camera)
+    : opt_(options), camera_(std::move(camera)) {}
+
+void FeatureTracker::reset() {
+  tracks_.clear();
+  prev_pyramid_.clear();
+}
+
+TrackerStats FeatureTracker::process(const cv::Mat& image, const Pyramid& pyramid) {
+  TrackerStats stats;
+  stats.previous = static_cast<int>(tracks_.size());
+  detail::Stopwatch sw;
+  track_temporal(pyramid, stats);
+  stats.klt_ms = sw.lap();
+  thin_and_detect(image, stats);
+  stats.detect_ms = sw.lap();
+  prev_pyramid_ = pyramid;
+  return stats;
+}
+
+void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats) {
+  if (tracks_.empty() || prev_pyramid_.empty()) {
+    tracks_.clear();
+    return;
+  }
+  const std::size_t n = tracks_.size();
+  std::vector<cv::Point2f> p0(n), p1, p0_back;
+  for (std::size_t i = 0; i < n; ++i) p0[i] = tracks_[i].uv;
+  p1 = p0;  // zero-motion start
+  std::vector<unsigned char> st_fwd, st_bwd;
+  std::vector<float> err;
+  const cv::Size win(opt_.klt.win_size, opt_.klt.win_size);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                              opt_.klt.max_iterations, opt_.klt.epsilon);
+  cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st_fwd, err, win, opt_.klt.max_level,
+                           crit, 0, opt_.klt.min_eig_threshold);
+  // Backward check with the same (zero-motion) start: it starts at p1, not at p0.
+  p0_back = p1;
+  cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, p0_back, st_bwd, err, win,
+                           opt_.klt.max_level, crit, 0, opt_.klt.min_eig_threshold);
+
+  std::vector<Track> kept;
+  std::vector<Eigen::Vector2d> prev_xn;
+  kept.reserve(n);
+  prev_xn.reserve(n);
+  const double eps2 = opt_.eps_fb_px * opt_.eps_fb_px;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d uv(p1[i].x, p1[i].y);
+    Track t = tracks_[i];
+    if (st_fwd[i] == 0 || st_bwd[i] == 0 || !camera_->in_image(uv, opt_.border_px) ||
+        !camera_->undistort(uv, t.xn)) {
+      ++stats.klt_failed;
+      continue;
+    }
+    const cv::Point2f e = p0_back[i] - p0[i];
+    if (static_cast<double>(e.dot(e)) > eps2) {
+      ++stats.fb_rejected;
+      continue;
+    }
+    prev_xn.push_back(tracks_[i].xn);
+    t.uv = p1[i];
+    ++t.age;
+    kept.push_back(t);
+  }
+  tracks_ = std::move(kept);
+  if (opt_.ransac) reject_ransac(prev_xn, stats);
+  stats.tracked = static_cast<int>(tracks_.size());
+}
+
+void FeatureTracker::reject_ransac(std::vector<Eigen::Vector2d>& prev_xn, TrackerStats& stats) {
+  constexpr std::size_t kMinPoints = 8;  // the 8-point algorithm's minimum
+  if (tracks_.size() < kMinPoints) return;
+  // Undistorted pixels of an ideal pinhole camera (focal lengths kept so the threshold is in px).
+  std::vector<cv::Point2f> a(tracks_.size()), b(tracks_.size());
+  const double fx = camera_->fx(), fy = camera_->fy();
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    a[i] = cv::Point2f(static_cast<float>(fx * prev_xn[i].x()),
+                       static_cast<float>(fy * prev_xn[i].y()));
+    b[i] = cv::Point2f(static_cast<float>(fx * tracks_[i].xn.x()),
+                       static_cast<float>(fy * tracks_[i].xn.y()));
+  }
+  std::vector<unsigned char> inlier;
+  const cv::Mat F = cv::findFundamentalMat(a, b, cv::FM_RANSAC, opt_.ransac_threshold_px,
+                                           opt_.ransac_confidence, inlier);
+  if (F.empty() || inlier.size() != tracks_.size()) return;  // degenerate: keep all
+  std::vector<Track> kept;
+  kept.reserve(tracks_.size());
+  for (std::size_t i = 0; i < tracks_.size(); ++i) {
+    if (inlier[i] != 0) {
+      kept.push_back(tracks_[i]);
+    } else {
+      ++stats.ransac_rejected;
+    }
+  }
+  tracks_ = std::move(kept);
+}
+
+void FeatureTracker::thin_and_detect(const cv::Mat& image, TrackerStats& stats) {
+  const int w = image.cols, h = image.rows;
+  mask_.create(h, w, CV_8UC1);
+  mask_.setTo(0);
+  const int b = opt_.border_px;
+  if (w - 2 * b > 0 && h - 2 * b > 0) mask_(cv::Rect(b, b, w - 2 * b, h - 2 * b)).setTo(255);
+
+  // Longest tracks first; ties by id (older first) so the order is deterministic.
+  std::vector<std::size_t> order(tracks_.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t i, std::size_t j) {
+    return tracks_[i].age != tracks_[j].age ? tracks_[i].age > tracks_[j].age
+                                            : tracks_[i].id < tracks_[j].id;
+  });
+  const int radius = static_cast<int>(std::lround(opt_.min_distance_px));
+  std::vector<Track> kept;
+  kept.reserve(static_cast<std::size_t>(opt_.max_features));
+  for (const std::size_t i : order) {
+    const cv::Point p(static_cast<int>(std::lround(tracks_[i].uv.x)),
+                      static_cast<int>(std::lround(tracks_[i].uv.y)));
+    const bool inside = p.x >= 0 && p.y >= 0 && p.x < w && p.y < h;
+    if (!inside || mask_.at<unsigned char>(p) == 0 ||
+        static_cast<int>(kept.size()) >= opt_.max_features) {
+      ++stats.thinned;
+      continue;
+    }
+    kept.push_back(tracks_[i]);
+    cv::circle(mask_, p, radius, cv::Scalar(0), cv::FILLED);
+  }
+  tracks_ = std::move(kept);
+
+  const int wanted = opt_.max_features - static_cast<int>(tracks_.size());
+  if (wanted <= 0) return;
+  std::vector<cv::Point2f> corners;
+  cv::goodFeaturesToTrack(image, corners, wanted, opt_.quality_level, opt_.min_distance_px, mask_,
+                          opt_.block_size, /*useHarrisDetector=*/false);
+  for (const auto& c : corners) {
+    Track t;
+    t.uv = c;
+    if (!camera_->undistort(Eigen::Vector2d(c.x, c.y), t.xn)) continue;
+    t.id = next_id_++;
+    t.age = 0;
+    tracks_.push_back(t);
+    ++stats.detected;
+  }
+}
+
+}  // namespace aquaev::frontend

@@ -1,0 +1,436 @@
+/// Event Camera Dataset folders (Mueggler et al.): events.txt `t x y p`, imu.txt
+/// `t ax ay az gx gy gz`, groundtruth.txt `t px py pz qx qy qz qw`, times in seconds. Stereo:
+/// left/ and right/ sub-folders each with events.txt (imu.txt, groundtruth.txt at the top or in
+/// left/). Files are read in blocks; memory does not grow with their length.
+
+#include <charconv>
+#include <cstdio>
+#include <filesystem>
+#include <limits>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "aquaev/core/error.hpp"
+#include "aquaev/core/time.hpp"
+#include "aquaev/io/ecd.hpp"
+#include "aquaev/io/packetizer.hpp"
+
+#include "sources.hpp"
+
+namespace aquaev::io::detail {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr std::size_t kBlockBytes = 1 << 20;   // read size
+constexpr std::size_t kEventsPerRead = 16384;  // event lines per read_one()
+
+/// Splits a file into lines, block by block; skips blank and '#' lines.
+class LineReader {
+ public:
+  explicit LineReader(const fs::path& path) : path_(path.string()) {
+    f_ = std::fopen(path_.c_str(), "rb");
+    if (f_ == nullptr) throw InputError(fmt::format("{}: cannot open", path_));
+  }
+  ~LineReader() {
+    if (f_ != nullptr) std::fclose(f_);
+  }
+  LineReader(const LineReader&) = delete;
+  LineReader& operator=(const LineReader&) = delete;
+
+  /// The next data line, or false at the end of the file.
+  bool next(std::string_view& line) {
+    for (;;) {
+      const std::size_t nl = buf_.find('\n', pos_);
+      if (nl == std::string::npos) {
+        if (!fill()) {
+          if (pos_ >= buf_.size()) return false;
+          line = std::string_view(buf_).substr(pos_);  // last line without '\n'
+          pos_ = buf_.size();
+        } else {
+          continue;
+        }
+      } else {
+        line = std::string_view(buf_).substr(pos_, nl - pos_);
+        pos_ = nl + 1;
+      }
+      ++line_no_;
+      while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) {
+        line.remove_suffix(1);
+      }
+      std::size_t s = 0;
+      while (s < line.size() && (line[s] == ' ' || line[s] == '\t')) ++s;
+      line.remove_prefix(s);
+      if (line.empty() || line.front() == '#') continue;
+      return true;
+    }
+  }
+  [[nodiscard]] std::string where() const { return fmt::format("{}:{}", path_, line_no_); }
+  [[nodiscard]] const std::string& path() const { return path_; }
+
+ private:
+  bool fill() {
+    if (eof_) return false;
+    buf_.erase(0, pos_);
+    pos_ = 0;
+    const std::size_t old = buf_.size();
+    buf_.resize(old + kBlockBytes);
+    const std::size_t n = std::fread(buf_.data() + old, 1, kBlockBytes, f_);
+    buf_.resize(old + n);
+    if (n == 0) eof_ = true;
+    return n > 0;
+  }
+  std::string path_;
+  std::FILE* f_ = nullptr;
+  std::string buf_;
+  std::size_t pos_ = 0;
+  std::size_t line_no_ = 0;
+  bool eof_ = false;
+};
+
+/// Whitespace-separated fields of one line.
+class Fields {
+ public:
+  Fields(std::string_view line, const LineReader& r) : s_(line), r_(r) {}
+  std::string_view token() {
+    while (p_ < s_.size() && (s_[p_] == ' ' || s_[p_] == '\t' || s_[p_] == ',')) ++p_;
+    const std::size_t b = p_;
+    while (p_ < s_.size() && s_[p_] != ' ' && s_[p_] != '\t' && s_[p_] != ',') ++p_;
+    if (b == p_) throw InputError(fmt::format("{}: too few columns", r_.where()));
+    return s_.substr(b, p_ - b);
+  }
+  /// Seconds as text -> exact nanoseconds (no double rounding at epoch scale).
+  TimeNs time() {
+    const std::string_view t = token();
+    if (t.find_first_of("eE") != std::string_view::npos) {
+      double d = 0;
+      parse(t, d);
+      return from_seconds(d);
+    }
+    const std::size_t dot = t.find('.');
+    const std::string_view whole = t.substr(0, dot);
+    std::int64_t sec = 0;
+    if (!whole.empty()) parse_int(whole, sec);
+    std::int64_t frac = 0;
+    if (dot != std::string_view::npos) {
+      std::string_view f = t.substr(dot + 1);
+      if (f.size() > 9) f = f.substr(0, 9);
+      if (!f.empty()) parse_int(f, frac);
+      for (std::size_t i = f.size(); i < 9; ++i) frac *= 10;
+    }
+    if (sec < 0 || (!whole.empty() && whole.front() == '-')) {
+      throw InputError(fmt::format("{}: negative time '{}'", r_.where(), t));
+    }
+    return sec * kNsPerSecond + frac;
+  }
+  double number() {
+    double d = 0;
+    parse(token(), d);
+    return d;
+  }
+  std::int64_t integer() {
+    std::int64_t v = 0;
+    parse_int(token(), v);
+    return v;
+  }
+
+ private:
+  void parse(std::string_view t, double& d) const {
+    const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), d);
+    if (ec != std::errc() || p != t.data() + t.size()) bad(t);
+  }
+  void parse_int(std::string_view t, std::int64_t& v) const {
+    const auto [p, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
+    if (ec != std::errc() || p != t.data() + t.size()) bad(t);
+  }
+  [[noreturn]] void bad(std::string_view t) const {
+    throw InputError(fmt::format("{}: not a number: '{}'", r_.where(), t));
+  }
+  std::string_view s_;
+  std::size_t p_ = 0;
+  const LineReader& r_;
+};
+
+/// One events.txt being read.
+struct EventFile {
+  std::unique_ptr<LineReader> reader;
+  bool ended = false;
+  TimeNs last_t = std::numeric_limits<TimeNs>::min();
+  std::uint64_t out_of_bounds = 0;
+
+  /// Reads up to max_lines events with t <= until into out; false at the end.
+  bool read(EventArray& out, std::size_t max_lines, TimeNs until) {
+    std::string_view line;
+    for (std::size_t i = 0; i < max_lines && !ended && last_t <= until; ++i) {
+      if (!reader->next(line)) {
+        ended = true;
+        break;
+      }
+      Fields f(line, *reader);
+      Event e;
+      e.t_ns = f.time();
+      const std::int64_t x = f.integer(), y = f.integer(), p = f.integer();
+      if (x < 0 || y < 0 || x > 0xFFFF || y > 0xFFFF) {
+        ++out_of_bounds;
+        continue;
+      }
+      e.x = static_cast<std::uint16_t>(x);
+      e.y = static_cast<std::uint16_t>(y);
+      e.polarity = p > 0;
+      out.push_back(e);
+      last_t = std::max(last_t, e.t_ns);
+    }
+    return !ended;
+  }
+};
+
+ImuSample parse_imu(std::string_view line, const LineReader& r) {
+  Fields f(line, r);
+  ImuSample s;
+  s.t_ns = f.time();
+  for (int i = 0; i < 3; ++i) s.acc[i] = f.number();
+  for (int i = 0; i < 3; ++i) s.gyro[i] = f.number();
+  return s;
+}
+
+PoseStamped parse_pose(std::string_view line, const LineReader& r) {
+  Fields f(line, r);
+  PoseStamped p;
+  p.t_ns = f.time();
+  for (int i = 0; i < 3; ++i) p.p_w_b[i] = f.number();
+  const double qx = f.number(), qy = f.number(), qz = f.number(), qw = f.number();
+  p.q_w_b = Eigen::Quaterniond(qw, qx, qy, qz);
+  return p;
+}
+
+struct Layout {
+  fs::path left, right, imu, gt;  // empty = absent
+};
+
+Layout find_layout(const fs::path& root) {
+  Layout l;
+  if (fs::is_regular_file(root / "events.txt")) {
+    l.left = root / "events.txt";
+  } else if (fs::is_regular_file(root / "left" / "events.txt")) {
+    l.left = root / "left" / "events.txt";
+    if (fs::is_regular_file(root / "right" / "events.txt")) l.right = root / "right" / "events.txt";
+  } else {
+    throw InputError(fmt::format("{}: no events.txt (nor left/events.txt)", root.string()));
+  }
+  for (const fs::path& dir : {root, l.left.parent_path()}) {
+    if (l.imu.empty() && fs::is_regular_file(dir / "imu.txt")) l.imu = dir / "imu.txt";
+    if (l.gt.empty() && fs::is_regular_file(dir / "groundtruth.txt"))
+      l.gt = dir / "groundtruth.txt";
+  }
+  return l;
+}
+
+class EcdSource final : public EventSource {
+ public:
+  EcdSource(const std::string& path, const SourceOptions& options) : opt_(options) {
+    const Layout l = find_layout(path);
+    left_.reader = std::make_unique<LineReader>(l.left);
+    if (!l.right.empty() && !opt_.right_topic.empty()) {
+      right_.reader = std::make_unique<LineReader>(l.right);
+    } else {
+      right_.ended = true;
+    }
+    if (!l.imu.empty() && !opt_.imu_topic.empty()) {
+      imu_ = std::make_unique<LineReader>(l.imu);
+    }
+    if (!l.gt.empty() && opt_.gt_topic != "none") gt_ = std::make_unique<LineReader>(l.gt);
+    info_.format = "ecd";
+    info_.left_name = l.left.string();
+    info_.right_name = right_.reader ? l.right.string() : "";
+    info_.imu_name = imu_ ? l.imu.string() : "";
+    info_.gt_name = gt_ ? l.gt.string() : "";
+    info_.has_right = right_.reader != nullptr;
+    info_.has_imu = imu_ != nullptr;
+    info_.has_ground_truth = gt_ != nullptr;
+    info_.summary = fmt::format(
+        "ecd {}: left {}, {}, IMU {}, ground truth {}, sensor size unknown", path, info_.left_name,
+        info_.has_right ? "right " + info_.right_name : "monocular",
+        info_.has_imu ? info_.imu_name : "none", info_.has_ground_truth ? info_.gt_name : "none");
+    pk_ = std::make_unique<Packetizer>(opt_, info_.has_right, info_.has_imu);
+  }
+
+  std::optional<StereoEventPacket> next() override {
+    while (!pk_->ready()) {
+      if (!read_some()) {
+        pk_->finish();
+        break;
+      }
+    }
+    return pk_->next();
+  }
+  [[nodiscard]] SourceInfo info() const override { return info_; }
+  [[nodiscard]] SourceStats stats() const override {
+    SourceStats s = pk_->stats();
+    s.dropped_out_of_bounds += left_.out_of_bounds + right_.out_of_bounds;
+    return s;
+  }
+
+ private:
+  /// One block of left events, then right/IMU/GT up to the left's latest time.
+  bool read_some() {
+    bool more = false;
+    if (!left_.ended) {
+      scratch_.clear();
+      more |= left_.read(scratch_, kEventsPerRead, std::numeric_limits<TimeNs>::max());
+      if (!scratch_.empty()) {
+        pk_->add_events(0, scratch_);
+        pk_->end_left_message();
+      }
+      more = more || !left_.ended;
+    }
+    const TimeNs until = left_.ended ? std::numeric_limits<TimeNs>::max() : left_.last_t;
+    if (!right_.ended) {
+      scratch_.clear();
+      right_.read(scratch_, left_.ended ? kEventsPerRead : std::numeric_limits<std::size_t>::max(),
+                  until);
+      if (!scratch_.empty()) pk_->add_events(1, scratch_);
+      more = more || !right_.ended;
+    }
+    more |= read_samples(imu_, imu_t_, until, [this](std::string_view line, const LineReader& r) {
+      pk_->add_imu(parse_imu(line, r));
+      return true;
+    });
+    more |= read_samples(gt_, gt_t_, until, [this](std::string_view line, const LineReader& r) {
+      pk_->add_pose(parse_pose(line, r));
+      return true;
+    });
+    return more;
+  }
+
+  template <class F>
+  bool read_samples(std::unique_ptr<LineReader>& r, TimeNs& last, TimeNs until, F&& add) {
+    if (!r) return false;
+    std::string_view line;
+    std::size_t n = 0;
+    while (last <= until && n < kEventsPerRead) {
+      if (!r->next(line)) {
+        r.reset();
+        return false;
+      }
+      Fields f(line, *r);
+      last = f.time();
+      add(line, *r);
+      ++n;
+    }
+    return true;
+  }
+
+  SourceOptions opt_;
+  EventFile left_, right_;
+  std::unique_ptr<LineReader> imu_, gt_;
+  TimeNs imu_t_ = std::numeric_limits<TimeNs>::min(), gt_t_ = std::numeric_limits<TimeNs>::min();
+  EventArray scratch_;
+  std::unique_ptr<Packetizer> pk_;
+  SourceInfo info_;
+};
+
+}  // namespace
+
+std::unique_ptr<EventSource> open_ecd(const std::string& path, const SourceOptions& options) {
+  return std::make_unique<EcdSource>(path, options);
+}
+
+InputSummary inspect_ecd(const std::string& path) {
+  const Layout l = find_layout(path);
+  InputSummary sum;
+  sum.path = path;
+  sum.format = "ecd";
+  bool any = false;
+  auto span = [&](TimeNs a, TimeNs b) {
+    if (!any) {
+      sum.t_begin_ns = a;
+      sum.t_end_ns = b;
+      any = true;
+    }
+    sum.t_begin_ns = std::min(sum.t_begin_ns, a);
+    sum.t_end_ns = std::max(sum.t_end_ns, b);
+  };
+  for (const fs::path& p : {l.left, l.right}) {
+    if (p.empty()) continue;
+    sum.file_bytes += fs::file_size(p);
+    TopicSummary ts;
+    ts.name = p.string();
+    ts.type = "ecd/events.txt";
+    ts.decoded = ts.is_events = true;
+    EventFile f;
+    f.reader = std::make_unique<LineReader>(p);
+    EventArray ev;
+    TimeNs max_t = std::numeric_limits<TimeNs>::min();
+    while (!f.ended) {
+      ev.clear();
+      f.read(ev, kEventsPerRead, std::numeric_limits<TimeNs>::max());
+      for (const Event& e : ev) {
+        if (ts.events == 0) ts.t_event_first_ns = e.t_ns;
+        if (e.t_ns < max_t) ++ts.out_of_order;
+        max_t = std::max(max_t, e.t_ns);
+        ++ts.events;
+        ++(e.polarity ? ts.on : ts.off);
+        ts.width = std::max(ts.width, e.x + 1);
+        ts.height = std::max(ts.height, e.y + 1);
+      }
+    }
+    ts.out_of_bounds = f.out_of_bounds;
+    ts.messages = ts.events;
+    ts.t_event_last_ns = max_t;
+    ts.t_first_ns = ts.t_event_first_ns;
+    ts.t_last_ns = ts.t_event_last_ns;
+    if (ts.events > 1 && max_t > ts.t_event_first_ns) {
+      ts.rate_hz = static_cast<double>(ts.events - 1) / to_seconds(max_t - ts.t_event_first_ns);
+    }
+    if (ts.events > 0) span(ts.t_event_first_ns, max_t);
+    sum.messages += ts.messages;
+    sum.topics.push_back(ts);
+  }
+  for (const auto& [p, type] :
+       {std::pair{l.imu, "ecd/imu.txt"}, std::pair{l.gt, "ecd/groundtruth.txt"}}) {
+    if (p.empty()) continue;
+    sum.file_bytes += fs::file_size(p);
+    TopicSummary ts;
+    ts.name = p.string();
+    ts.type = type;
+    ts.decoded = true;
+    LineReader r(p);
+    std::string_view line;
+    while (r.next(line)) {
+      Fields f(line, r);
+      const TimeNs t = f.time();
+      if (ts.messages == 0) ts.t_first_ns = t;
+      ts.t_last_ns = t;
+      ++ts.messages;
+    }
+    ts.t_event_first_ns = ts.t_first_ns;
+    ts.t_event_last_ns = ts.t_last_ns;
+    if (ts.messages > 1 && ts.t_last_ns > ts.t_first_ns) {
+      ts.rate_hz = static_cast<double>(ts.messages - 1) / to_seconds(ts.t_last_ns - ts.t_first_ns);
+    }
+    if (ts.messages > 0) span(ts.t_first_ns, ts.t_last_ns);
+    sum.messages += ts.messages;
+    sum.topics.push_back(ts);
+  }
+  return sum;
+}
+
+}  // namespace aquaev::io::detail
+
+namespace aquaev::io {
+
+PinholeRadtan read_ecd_calibration(const std::string& path, int width, int height) {
+  detail::LineReader r{std::filesystem::path(path)};
+  std::string_view line;
+  if (!r.next(line)) throw InputError(fmt::format("{}: empty calibration file", path));
+  detail::Fields f(line, r);
+  double v[9];
+  for (double& x : v) x = f.number();
+  if (v[0] <= 0 || v[1] <= 0)
+    throw InputError(fmt::format("{}: focal lengths must be positive", r.where()));
+  return PinholeRadtan(width, height, v[0], v[1], v[2], v[3], {v[4], v[5], v[6], v[7], v[8]});
+}
+
+}  // namespace aquaev::io

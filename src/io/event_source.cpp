@@ -1,0 +1,104 @@
+/// The factory: picks the reader from the input's content (or SourceOptions::format).
+
+#include "aquaev/io/event_source.hpp"
+
+#include <array>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <fmt/format.h>
+
+#include "aquaev/core/error.hpp"
+#include "aquaev/io/inspect.hpp"
+
+#include "sources.hpp"
+
+namespace aquaev::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool ecd_folder(const fs::path& p) {
+  return fs::is_regular_file(p / "events.txt") || (fs::is_regular_file(p / "left" / "events.txt"));
+}
+
+[[noreturn, maybe_unused]] void not_built(const std::string& path, const char* what) {
+  throw InputError(
+      fmt::format("{}: {} input needs AquaEV built with {} support", path, what, what));
+}
+
+}  // namespace
+
+std::string detect_format(const std::string& path) {
+  const fs::path p(path);
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) {
+    if (ecd_folder(p)) return "ecd";
+    throw InputError(fmt::format(
+        "{}: a folder without events.txt (nor left/events.txt): not an Event Camera Dataset "
+        "folder",
+        path));
+  }
+  if (!fs::is_regular_file(p, ec))
+    throw InputError(fmt::format("{}: no such file or folder", path));
+  std::ifstream in(path, std::ios::binary);
+  std::array<char, 13> head{};
+  in.read(head.data(), head.size());
+  const auto n = static_cast<std::size_t>(in.gcount());
+  if (n >= 13 && std::memcmp(head.data(), "#ROSBAG V2.0\n", 13) == 0) return "rosbag";
+  static constexpr unsigned char kHdf5[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  if (n >= 8 && std::memcmp(head.data(), kHdf5, 8) == 0) return "hdf5";
+  if (n >= 9 && std::memcmp(head.data(), "#ROSBAG V", 9) == 0) {
+    throw InputError(fmt::format("{}: ROS bag version {} is not supported (only V2.0)", path,
+                                 std::string(head.data() + 9, 3)));
+  }
+  throw InputError(fmt::format(
+      "{}: unknown input format (not a ROS1 bag, an HDF5 file or an Event Camera Dataset folder)",
+      path));
+}
+
+std::unique_ptr<EventSource> open_event_source(const std::string& path,
+                                               const SourceOptions& options) {
+  const std::string format = options.format == "auto" ? detect_format(path) : options.format;
+  if (format == "rosbag") {
+#if AQUAEV_HAVE_ROSBAG
+    return detail::open_rosbag(path, options);
+#else
+    not_built(path, "rosbag");
+#endif
+  }
+  if (format == "ecd") return detail::open_ecd(path, options);
+  if (format == "hdf5") {
+#if AQUAEV_HAVE_HDF5
+    return detail::open_hdf5(path, options);
+#else
+    not_built(path, "HDF5");
+#endif
+  }
+  throw InputError(
+      fmt::format("input.format: unknown format '{}' (auto, rosbag, ecd, hdf5)", format));
+}
+
+InputSummary inspect_input(const std::string& path, const std::string& format_in) {
+  const std::string format = format_in == "auto" ? detect_format(path) : format_in;
+  if (format == "rosbag") {
+#if AQUAEV_HAVE_ROSBAG
+    return detail::inspect_rosbag(path);
+#else
+    not_built(path, "rosbag");
+#endif
+  }
+  if (format == "ecd") return detail::inspect_ecd(path);
+  if (format == "hdf5") {
+#if AQUAEV_HAVE_HDF5
+    return detail::inspect_hdf5(path);
+#else
+    not_built(path, "HDF5");
+#endif
+  }
+  throw InputError(fmt::format("unknown format '{}' (auto, rosbag, ecd, hdf5)", format));
+}
+
+}  // namespace aquaev::io

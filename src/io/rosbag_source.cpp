@@ -1,0 +1,434 @@
+/// ROS1 bags through librosbag_storage: rosbag::View streams messages lazily (chunk by chunk);
+/// message bytes are copied out of the bag's chunk buffer once and decoded by hand
+/// (aquaev/io/ros_messages.hpp), so no generated message headers are needed.
+
+#include <algorithm>
+#include <filesystem>
+#include <map>
+#include <set>
+
+#include <fmt/format.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+
+#include "aquaev/core/error.hpp"
+#include "aquaev/core/time.hpp"
+#include "aquaev/io/packetizer.hpp"
+#include "aquaev/io/ros_messages.hpp"
+
+#include "sources.hpp"
+
+namespace aquaev::io::detail {
+
+namespace {
+
+using rosmsg::Kind;
+
+TimeNs to_ns(const ros::Time& t) {
+  return static_cast<TimeNs>(t.sec) * kNsPerSecond + static_cast<TimeNs>(t.nsec);
+}
+
+/// The "Stream" that rosbag::MessageInstance::write fills: one advance() with the message size.
+struct ByteSink {
+  std::vector<std::uint8_t>* buf;
+  std::uint8_t* advance(std::uint32_t n) {
+    buf->resize(n);
+    return buf->data();
+  }
+};
+
+void open_bag(rosbag::Bag& bag, const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) {
+    throw InputError(fmt::format("{}: no such bag file", path));
+  }
+  try {
+    bag.open(path, rosbag::bagmode::Read);
+  } catch (const rosbag::BagUnindexedException&) {
+    throw InputError(fmt::format(
+        "{}: the bag has no index (truncated or not closed); `rosbag reindex` may repair it",
+        path));
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("{}: not a readable ROS1 bag ({})", path, e.what()));
+  }
+}
+
+struct TopicInfo {
+  std::string type, md5;
+  Kind kind = Kind::kUnknown;
+};
+
+std::map<std::string, TopicInfo> list_topics(const rosbag::Bag& bag) {
+  std::map<std::string, TopicInfo> topics;
+  rosbag::View all(bag);
+  for (const rosbag::ConnectionInfo* c : all.getConnections()) {
+    TopicInfo& t = topics[c->topic];
+    t.type = c->datatype;
+    t.md5 = c->md5sum;
+    t.kind = rosmsg::kind_of(c->datatype, c->md5sum);
+  }
+  return topics;
+}
+
+std::string describe_topics(const std::map<std::string, TopicInfo>& topics) {
+  std::string s;
+  for (const auto& [name, t] : topics)
+    s += fmt::format("{}{} ({})", s.empty() ? "" : ", ", name, t.type);
+  return s.empty() ? "none" : s;
+}
+
+/// Reads one message's bytes into buf (inside a try: rosbag throws on corrupt chunks).
+void read_bytes(const rosbag::MessageInstance& m, std::vector<std::uint8_t>& buf) {
+  ByteSink sink{&buf};
+  m.write(sink);
+}
+
+/// Decodes one event message into out (appending); returns sensor size via w/h.
+struct EventDecoder {
+  Kind kind = Kind::kUnknown;
+  rosmsg::PacketDecoder packet;
+  void decode(std::span<const std::uint8_t> bytes, EventArray& out, bool drop, std::uint32_t& w,
+              std::uint32_t& h, std::uint64_t& out_of_bounds) {
+    if (kind == Kind::kEventArray) {
+      const std::size_t from = out.size();
+      const auto info = rosmsg::decode_event_array(bytes, out);
+      w = info.width;
+      h = info.height;
+      if (drop) out_of_bounds += drop_out_of_bounds(out, from, w, h);
+    } else {
+      const auto p = rosmsg::parse_event_packet(bytes);
+      w = p.width;
+      h = p.height;
+      const std::uint64_t before = packet.counts().out_of_bounds;
+      packet.decode(p, out, drop);
+      out_of_bounds += packet.counts().out_of_bounds - before;
+    }
+  }
+};
+
+class RosbagSource final : public EventSource {
+ public:
+  RosbagSource(const std::string& path, const SourceOptions& options) : path_(path), opt_(options) {
+    open_bag(bag_, path);
+    try {
+      setup();
+    } catch (const InputError&) {
+      throw;
+    } catch (const std::exception& e) {
+      throw InputError(fmt::format("{}: {}", path, e.what()));
+    }
+  }
+
+  std::optional<StereoEventPacket> next() override {
+    while (!pk_->ready()) {
+      if (!read_one()) {
+        pk_->finish();
+        break;
+      }
+    }
+    return pk_->next();
+  }
+  [[nodiscard]] SourceInfo info() const override { return info_; }
+  [[nodiscard]] SourceStats stats() const override { return pk_->stats(); }
+
+ private:
+  enum Role { kLeft = 0, kRight = 1, kImu = 2, kGt = 3 };
+  struct Stream {
+    Role role;
+    EventDecoder events;
+  };
+
+  void setup() {
+    const auto topics = list_topics(bag_);
+    const std::string listing = describe_topics(topics);
+    auto require = [&](const std::string& topic, const char* what,
+                       auto accept) -> const TopicInfo& {
+      auto it = topics.find(topic);
+      if (it == topics.end()) {
+        throw InputError(
+            fmt::format("{}: no {} topic '{}'; the bag has: {}", path_, what, topic, listing));
+      }
+      if (!accept(it->second.kind)) {
+        throw InputError(
+            fmt::format("{}: topic '{}' has type {} (md5 {}), which is not a known {} "
+                        "type; the bag has: {}",
+                        path_, topic, it->second.type, it->second.md5, what, listing));
+      }
+      return it->second;
+    };
+    std::vector<std::string> notes;
+
+    // Left events (required; "" = the first event topic).
+    std::string left = opt_.left_topic;
+    if (left.empty()) {
+      for (const auto& [name, t] : topics) {
+        if (rosmsg::is_event_kind(t.kind)) {
+          left = name;
+          break;
+        }
+      }
+      if (left.empty())
+        throw InputError(fmt::format("{}: no event topic; the bag has: {}", path_, listing));
+    }
+    const auto& lt = require(left, "event", rosmsg::is_event_kind);
+    add_stream(left, kLeft, lt.kind);
+    info_.left_name = left;
+
+    // Right events (optional: absent = monocular).
+    std::string right = opt_.right_topic;
+    if (!right.empty() && right == left)
+      throw InputError(fmt::format("{}: right_topic equals left_topic '{}'", path_, left));
+    if (!right.empty() && topics.count(right) == 0) {
+      notes.push_back(fmt::format("right topic '{}' not in the bag", right));
+      right.clear();
+    }
+    if (!right.empty()) {
+      const auto& rt = require(right, "event", rosmsg::is_event_kind);
+      add_stream(right, kRight, rt.kind);
+      info_.right_name = right;
+    }
+
+    // IMU (optional).
+    std::string imu = opt_.imu_topic;
+    if (!imu.empty() && topics.count(imu) == 0) {
+      notes.push_back(fmt::format("IMU topic '{}' not in the bag", imu));
+      imu.clear();
+    }
+    if (!imu.empty()) {
+      require(imu, "IMU", [](Kind k) { return k == Kind::kImu; });
+      add_stream(imu, kImu, Kind::kImu);
+      info_.imu_name = imu;
+    }
+
+    // Ground truth: "" = auto-detect a pose topic, "none" = off.
+    std::string gt = opt_.gt_topic;
+    if (gt.empty()) gt = auto_pose_topic(topics);
+    if (gt == "none") gt.clear();
+    if (!gt.empty()) {
+      const auto& g = require(gt, "ground-truth pose", rosmsg::is_pose_kind);
+      add_stream(gt, kGt, g.kind);
+      info_.gt_name = gt;
+    }
+
+    info_.format = "rosbag";
+    info_.has_right = !info_.right_name.empty();
+    info_.has_imu = !info_.imu_name.empty();
+    info_.has_ground_truth = !info_.gt_name.empty();
+
+    std::vector<std::string> selected;
+    for (const auto& [name, s] : streams_) selected.push_back(name);
+    view_ = std::make_unique<rosbag::View>(bag_, rosbag::TopicQuery(selected));
+    if (view_->size() > 0) {
+      info_.t_begin_ns = to_ns(view_->getBeginTime());
+      info_.t_end_ns = to_ns(view_->getEndTime());
+    }
+    read_sensor_size(left, lt.kind);
+    it_ = view_->begin();
+
+    info_.summary = fmt::format(
+        "rosbag {}: left {} ({}){}, {}, IMU {}, ground truth {}, sensor {}x{}", path_, left,
+        lt.type, info_.has_right ? fmt::format(", right {}", info_.right_name) : "",
+        info_.has_right ? "stereo" : "monocular", info_.has_imu ? info_.imu_name : "none",
+        info_.has_ground_truth ? info_.gt_name : "none", info_.width, info_.height);
+    for (const auto& n : notes) info_.summary += "; " + n;
+    pk_ = std::make_unique<Packetizer>(opt_, info_.has_right, info_.has_imu);
+  }
+
+  static std::string auto_pose_topic(const std::map<std::string, TopicInfo>& topics) {
+    std::vector<std::string> poses;
+    for (const auto& [name, t] : topics) {
+      if (rosmsg::is_pose_kind(t.kind)) poses.push_back(name);
+    }
+    if (poses.empty()) return "none";
+    for (const char* hint : {"gt", "ground", "vicon", "mocap", "optitrack", "qualisys"}) {
+      for (const auto& p : poses) {
+        std::string lower = p;
+        std::transform(lower.begin(), lower.end(), lower.begin(),
+                       [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+        if (lower.find(hint) != std::string::npos) return p;
+      }
+    }
+    return poses.front();
+  }
+
+  void add_stream(const std::string& topic, Role role, Kind kind) {
+    Stream s{role, {}};
+    s.events.kind = kind;
+    streams_.emplace(topic, std::move(s));
+  }
+
+  void read_sensor_size(const std::string& left, Kind kind) {
+    rosbag::View v(bag_, rosbag::TopicQuery(left));
+    for (const rosbag::MessageInstance& m : v) {
+      read_bytes(m, buf_);
+      if (kind == Kind::kEventArray) {
+        EventArray tmp;
+        const auto a = rosmsg::decode_event_array(buf_, tmp);
+        info_.width = static_cast<int>(a.width);
+        info_.height = static_cast<int>(a.height);
+      } else {
+        const auto p = rosmsg::parse_event_packet(buf_);
+        info_.width = static_cast<int>(p.width);
+        info_.height = static_cast<int>(p.height);
+      }
+      if (info_.width > 0) break;
+    }
+  }
+
+  /// Reads and decodes one message; false at the end of the bag.
+  bool read_one() {
+    if (it_ == view_->end()) return false;
+    std::string topic;
+    try {
+      const rosbag::MessageInstance& m = *it_;
+      topic = m.getTopic();
+      read_bytes(m, buf_);
+      dispatch(streams_.at(topic));
+      ++it_;
+    } catch (const InputError& e) {
+      throw InputError(fmt::format("{}: topic {}: {}", path_, topic, e.what()));
+    } catch (const std::exception& e) {
+      throw InputError(fmt::format("{}: reading topic {}: {}", path_, topic, e.what()));
+    }
+    return true;
+  }
+
+  void dispatch(Stream& s) {
+    pk_->count_message();
+    switch (s.role) {
+      case kLeft:
+      case kRight: {
+        scratch_.clear();
+        std::uint32_t w = 0, h = 0;
+        std::uint64_t oob = 0;
+        s.events.decode(buf_, scratch_, opt_.drop_out_of_bounds, w, h, oob);
+        pk_->count_out_of_bounds(oob);
+        if (scratch_.empty()) pk_->count_empty_message();
+        pk_->add_events(s.role == kLeft ? 0 : 1, scratch_);
+        if (s.role == kLeft) pk_->end_left_message();
+        break;
+      }
+      case kImu:
+        pk_->add_imu(rosmsg::decode_imu(buf_));
+        break;
+      case kGt:
+        pk_->add_pose(s.events.kind == Kind::kPoseStamped ? rosmsg::decode_pose_stamped(buf_)
+                      : s.events.kind == Kind::kTransformStamped
+                          ? rosmsg::decode_transform_stamped(buf_)
+                          : rosmsg::decode_odometry(buf_));
+        break;
+    }
+  }
+
+  std::string path_;
+  SourceOptions opt_;
+  rosbag::Bag bag_;
+  std::map<std::string, Stream> streams_;
+  std::unique_ptr<rosbag::View> view_;
+  rosbag::View::iterator it_;
+  std::vector<std::uint8_t> buf_;
+  EventArray scratch_;
+  std::unique_ptr<Packetizer> pk_;
+  SourceInfo info_;
+};
+
+}  // namespace
+
+std::unique_ptr<EventSource> open_rosbag(const std::string& path, const SourceOptions& options) {
+  return std::make_unique<RosbagSource>(path, options);
+}
+
+InputSummary inspect_rosbag(const std::string& path) {
+  rosbag::Bag bag;
+  open_bag(bag, path);
+  InputSummary sum;
+  sum.path = path;
+  sum.format = "rosbag";
+  sum.file_bytes = std::filesystem::file_size(path);
+  std::map<std::string, std::size_t> index;
+  std::vector<EventDecoder> decoders;
+  std::vector<TimeNs> max_event_t;
+  std::vector<std::set<std::string>> encodings;
+  std::string topic;
+  try {
+    for (const auto& [name, t] : list_topics(bag)) {
+      index[name] = sum.topics.size();
+      TopicSummary ts;
+      ts.name = name;
+      ts.type = t.type;
+      ts.md5 = t.md5;
+      ts.decoded = t.kind != Kind::kUnknown;
+      ts.is_events = rosmsg::is_event_kind(t.kind);
+      sum.topics.push_back(ts);
+      EventDecoder d;
+      d.kind = t.kind;
+      decoders.push_back(std::move(d));
+      max_event_t.push_back(std::numeric_limits<TimeNs>::min());
+      encodings.emplace_back();
+    }
+    rosbag::View view(bag);
+    if (view.size() > 0) {
+      sum.t_begin_ns = to_ns(view.getBeginTime());
+      sum.t_end_ns = to_ns(view.getEndTime());
+    }
+    std::vector<std::uint8_t> buf;
+    EventArray events;
+    for (const rosbag::MessageInstance& m : view) {
+      topic = m.getTopic();
+      const std::size_t i = index.at(topic);
+      TopicSummary& ts = sum.topics[i];
+      const TimeNs t = to_ns(m.getTime());
+      if (ts.messages == 0) ts.t_first_ns = t;
+      ts.t_last_ns = std::max(ts.t_last_ns, t);
+      ++ts.messages;
+      ++sum.messages;
+      const Kind kind = decoders[i].kind;
+      if (kind == Kind::kUnknown) continue;
+      read_bytes(m, buf);
+      if (rosmsg::is_event_kind(kind)) {
+        events.clear();
+        std::uint32_t w = 0, h = 0;
+        decoders[i].decode(buf, events, true, w, h, ts.out_of_bounds);
+        if (kind == Kind::kEventPacket)
+          encodings[i].insert(rosmsg::parse_event_packet(buf).encoding);
+        if (w > 0) {
+          ts.width = static_cast<int>(w);
+          ts.height = static_cast<int>(h);
+        }
+        if (events.empty()) ++ts.empty_messages;
+        for (const Event& e : events) {
+          if (e.t_ns < max_event_t[i]) ++ts.out_of_order;
+          max_event_t[i] = std::max(max_event_t[i], e.t_ns);
+          ++(e.polarity ? ts.on : ts.off);
+        }
+        if (!events.empty()) {
+          if (ts.events == 0) ts.t_event_first_ns = events.front().t_ns;
+          ts.t_event_last_ns = max_event_t[i];
+        }
+        ts.events += events.size();
+        if (kind == Kind::kEventPacket) ts.triggers = decoders[i].packet.counts().triggers;
+      } else {
+        const TimeNs ts_ns = kind == Kind::kImu           ? rosmsg::decode_imu(buf).t_ns
+                             : kind == Kind::kPoseStamped ? rosmsg::decode_pose_stamped(buf).t_ns
+                             : kind == Kind::kTransformStamped
+                                 ? rosmsg::decode_transform_stamped(buf).t_ns
+                                 : rosmsg::decode_odometry(buf).t_ns;
+        if (ts.messages == 1) ts.t_event_first_ns = ts_ns;
+        ts.t_event_last_ns = ts_ns;
+      }
+    }
+  } catch (const InputError& e) {
+    throw InputError(fmt::format("{}: topic {}: {}", path, topic, e.what()));
+  } catch (const std::exception& e) {
+    throw InputError(fmt::format("{}: reading topic {}: {}", path, topic, e.what()));
+  }
+  for (std::size_t i = 0; i < sum.topics.size(); ++i) {
+    TopicSummary& ts = sum.topics[i];
+    if (ts.messages > 1 && ts.t_last_ns > ts.t_first_ns) {
+      ts.rate_hz = static_cast<double>(ts.messages - 1) / to_seconds(ts.t_last_ns - ts.t_first_ns);
+    }
+    for (const auto& e : encodings[i]) ts.encoding += (ts.encoding.empty() ? "" : ",") + e;
+  }
+  return sum;
+}
+
+}  // namespace aquaev::io::detail

@@ -1,0 +1,131 @@
+#include "aquaev/pipeline/odometry.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace aquaev::pipeline {
+
+namespace {
+
+double elapsed_ms(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
+      .count();
+}
+
+const char* stage_name(representation::TauStage s) {
+  switch (s) {
+    case representation::TauStage::kBayesOpt:
+      return "bayes_opt";
+    case representation::TauStage::kFrozen:
+      return "frozen";
+    case representation::TauStage::kOnline:
+      return "online";
+  }
+  return "unknown";
+}
+
+int right_width(const StereoRig& rig) { return rig.right ? rig.right->width() : 1; }
+int right_height(const StereoRig& rig) { return rig.right ? rig.right->height() : 1; }
+
+}  // namespace
+
+Config effective_config(Config config) {
+  if (config.pipeline.serial) {
+    config.representation.tau.online.threaded = false;
+    config.backend.solver.max_solve_time_s = std::numeric_limits<double>::max() / 4;
+  }
+  return config;
+}
+
+Odometry::Odometry(const Config& config, const StereoRig& rig)
+    : config_(effective_config(config)),
+      rig_(rig),
+      ts_left_(rig.left->width(), rig.left->height(), config_.representation.time_surface),
+      ts_right_(right_width(rig), right_height(rig), config_.representation.time_surface),
+      tau_(std::make_unique<representation::TauController>(config_.representation.tau,
+                                                           config_.representation.metric)),
+      metric_(config_.representation.metric),
+      frontend_(config_.frontend, rig),
+      estimator_(rig, config_.backend) {
+  // Fixed-tau mode (the ablation baselines): no stage 1, no stage 2.
+  if (!config_.pipeline.adaptive_tau) tau_->freeze();
+}
+
+Odometry::~Odometry() = default;
+
+FrameOutput Odometry::process(const StereoEventPacket& packet) {
+  const auto start = std::chrono::steady_clock::now();
+  FrameOutput out;
+  out.t_ns = packet.t_ref_ns;
+  out.metric = std::numeric_limits<double>::quiet_NaN();
+  integrate_events(packet, out);
+  const bool tau_ready = choose_tau(packet.t_ref_ns, out);
+  if (tau_ready && events_since_frame_ >= config_.pipeline.min_events_per_frame) {
+    render_time_surfaces(packet.t_ref_ns, out.tau_ms, out);
+    track(packet.t_ref_ns, out);
+    estimate(out);
+    update_tau_stage(out);
+    events_since_frame_ = 0;
+  }
+  out.total_ms = elapsed_ms(start);
+  return out;
+}
+
+void Odometry::integrate_events(const StereoEventPacket& packet, FrameOutput& out) {
+  if (t_first_ns_ < 0) t_first_ns_ = packet.t_ref_ns;
+  ts_left_.update(packet.left);
+  ts_right_.update(packet.right);
+  imu_pending_.insert(imu_pending_.end(), packet.imu.begin(), packet.imu.end());
+  out.events_left = static_cast<int>(packet.left.size());
+  out.events_right = static_cast<int>(packet.right.size());
+  events_since_frame_ += out.events_left;
+}
+
+bool Odometry::choose_tau(TimeNs t_ref_ns, FrameOutput& out) {
+  // Stage 1 runs inside on_packet once the surface is populated (tracking waits for it); stage 2
+  // hands rounds to the worker and never blocks here in threaded mode.
+  const auto outcome = tau_->on_packet(ts_left_, t_ref_ns);
+  out.tau_ms = tau_->tau_ms();
+  const bool waiting = outcome == representation::PacketOutcome::kWaiting;
+  out.tau_stage = waiting ? "waiting" : stage_name(tau_->stage());
+  return !waiting;
+}
+
+void Odometry::render_time_surfaces(TimeNs t_ref_ns, double tau_ms, FrameOutput& out) {
+  const auto start = std::chrono::steady_clock::now();
+  ts_left_.render(t_ref_ns, tau_ms, ts_img_left_);
+  if (rig_.right) ts_right_.render(t_ref_ns, tau_ms, ts_img_right_);
+  if (config_.pipeline.metric_every_frame) out.metric = metric_.evaluate(ts_img_left_).m;
+  out.ts_ms = elapsed_ms(start);
+}
+
+void Odometry::track(TimeNs t_ref_ns, FrameOutput& out) {
+  const auto start = std::chrono::steady_clock::now();
+  tracks_ = frontend_.process(t_ref_ns, ts_img_left_, rig_.right ? ts_img_right_ : cv::Mat());
+  out.features = static_cast<int>(tracks_.features.size());
+  out.stereo_matches = tracks_.stereo_count();
+  out.frontend_ms = elapsed_ms(start);
+}
+
+void Odometry::estimate(FrameOutput& out) {
+  const auto start = std::chrono::steady_clock::now();
+  out.backend = estimator_.add_frame(tracks_, imu_pending_);
+  imu_pending_.clear();
+  out.tracked = true;
+  out.backend_ms = elapsed_ms(start);
+}
+
+void Odometry::update_tau_stage(const FrameOutput& out) {
+  // tau stays frozen while the estimator (re-)initialises, then stage 2 takes over.
+  const bool tracking = out.backend.state == backend::TrackingState::kTracking;
+  if (!config_.pipeline.adaptive_tau) return;
+  if (tracking && tau_->stage() == representation::TauStage::kFrozen) tau_->start_online();
+  if (!tracking && tau_->stage() == representation::TauStage::kOnline) tau_->freeze();
+}
+
+std::vector<backend::MapPoint> Odometry::map_points() const { return estimator_.map_points(); }
+
+const backend::EstimatorStats& Odometry::estimator_stats() const { return estimator_.stats(); }
+
+}  // namespace aquaev::pipeline

@@ -1,0 +1,118 @@
+/// The whole system on the simulated `smoke` scenario: it must initialise, track to the end with
+/// an ATE under 2 % of the path length, and give the same trajectory twice in serial mode.
+
+#include <cstdio>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "aquaev/eval/metrics.hpp"
+#include "aquaev/pipeline/odometry.hpp"
+#include "aquaev/sim/dataset_writer.hpp"
+#include "aquaev/sim/simulator.hpp"
+
+namespace aquaev {
+namespace {
+
+struct RunResult {
+  eval::Trajectory estimate;
+  int tracked_frames = 0;
+  int reinitialisations = 0;
+  TimeNs last_tracking_ns = 0;
+};
+
+/// The smoke scenario simulated once and kept in memory for every run of this file.
+class SmokeData : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    sim_ = new sim::Simulator(sim::load_scenario("smoke"));
+    packets_ = new std::vector<StereoEventPacket>();
+    while (auto p = sim_->next_packet()) packets_->push_back(std::move(*p));
+    gt_ = new eval::Trajectory();
+    for (TimeNs t = sim_->start_ns(); t <= sim_->end_ns(); t += 5'000'000) {
+      gt_->push_back(sim_->pose_at(t));
+    }
+  }
+  static void TearDownTestSuite() {
+    delete gt_;
+    delete packets_;
+    delete sim_;
+  }
+
+  static RunResult run(pipeline::Config config) {
+    config.pipeline.serial = true;
+    pipeline::Odometry odometry(config, sim_->rig());
+    RunResult r;
+    for (const auto& p : *packets_) {
+      const auto f = odometry.process(p);
+      if (!f.tracked) continue;
+      ++r.tracked_frames;
+      r.reinitialisations = f.backend.reinitialisations;
+      if (!f.backend.pose_valid) continue;
+      PoseStamped pose;
+      pose.t_ns = f.t_ns;
+      pose.p_w_b = f.backend.T_w_b.translation();
+      pose.q_w_b = Eigen::Quaterniond(f.backend.T_w_b.linear());
+      r.estimate.push_back(pose);
+      if (f.backend.state == backend::TrackingState::kTracking) r.last_tracking_ns = f.t_ns;
+    }
+    return r;
+  }
+
+  static double path_length() {
+    double len = 0;
+    for (std::size_t i = 1; i < gt_->size(); ++i) {
+      len += ((*gt_)[i].p_w_b - (*gt_)[i - 1].p_w_b).norm();
+    }
+    return len;
+  }
+
+  static sim::Simulator* sim_;
+  static std::vector<StereoEventPacket>* packets_;
+  static eval::Trajectory* gt_;
+};
+sim::Simulator* SmokeData::sim_ = nullptr;
+std::vector<StereoEventPacket>* SmokeData::packets_ = nullptr;
+eval::Trajectory* SmokeData::gt_ = nullptr;
+
+TEST_F(SmokeData, StereoInertialTracksToTheEndWithinTwoPercentOfPath) {
+  const RunResult r = run(pipeline::Config{});
+  ASSERT_GE(r.estimate.size(), packets_->size() / 2) << "too few poses: the system never settled";
+  // Tracking at the end: the last tracked pose is within the final 0.2 s of data.
+  EXPECT_GE(r.last_tracking_ns, sim_->end_ns() - 200'000'000);
+  const auto ate = eval::compute_ate(*gt_, r.estimate, eval::EvalOptions{});
+  const double len = path_length();
+  std::printf(
+      "smoke (events + IMU): %zu poses, ATE rmse %.4f m (%.2f %% of %.2f m), "
+      "re-initialisations %d\n",
+      r.estimate.size(), ate.stats.rmse, 100 * ate.stats.rmse / len, len, r.reinitialisations);
+  EXPECT_LT(ate.stats.rmse, 0.02 * len);
+}
+
+TEST_F(SmokeData, StereoOnlyTracksToTheEndWithinTwoPercentOfPath) {
+  pipeline::Config config;
+  config.backend.use_imu = false;
+  const RunResult r = run(config);
+  ASSERT_GE(r.estimate.size(), packets_->size() / 2);
+  EXPECT_GE(r.last_tracking_ns, sim_->end_ns() - 200'000'000);
+  const auto ate = eval::compute_ate(*gt_, r.estimate, eval::EvalOptions{});
+  const double len = path_length();
+  std::printf("smoke (events only): %zu poses, ATE rmse %.4f m (%.2f %% of %.2f m)\n",
+              r.estimate.size(), ate.stats.rmse, 100 * ate.stats.rmse / len, len);
+  EXPECT_LT(ate.stats.rmse, 0.02 * len);
+}
+
+TEST_F(SmokeData, SerialModeIsDeterministic) {
+  const RunResult a = run(pipeline::Config{});
+  const RunResult b = run(pipeline::Config{});
+  ASSERT_EQ(a.estimate.size(), b.estimate.size());
+  ASSERT_FALSE(a.estimate.empty());
+  for (std::size_t i = 0; i < a.estimate.size(); ++i) {
+    EXPECT_EQ(a.estimate[i].t_ns, b.estimate[i].t_ns);
+    EXPECT_EQ(a.estimate[i].p_w_b, b.estimate[i].p_w_b) << "pose " << i;
+    EXPECT_EQ(a.estimate[i].q_w_b.coeffs(), b.estimate[i].q_w_b.coeffs()) << "pose " << i;
+  }
+}
+
+}  // namespace
+}  // namespace aquaev

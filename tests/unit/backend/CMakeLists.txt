@@ -1,0 +1,5 @@
+aquaev_add_test(test_backend_geometry SOURCES test_backend_geometry.cpp DEPS aquaev::backend)
+aquaev_add_test(test_backend_triangulation SOURCES test_backend_triangulation.cpp DEPS aquaev::backend)
+aquaev_add_test(test_backend_preintegration SOURCES test_backend_preintegration.cpp DEPS aquaev::backend)
+aquaev_add_test(test_backend_factors SOURCES test_backend_factors.cpp DEPS aquaev::backend)
+aquaev_add_test(test_backend_estimator SOURCES test_backend_estimator.cpp DEPS aquaev::backend)

@@ -1,0 +1,200 @@
+// End-to-end test of the back end without the front end: FrameTracks synthesised from a known
+// trajectory over a textured floor, plus exact IMU samples.
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "aquaev/backend/estimator.hpp"
+#include "aquaev/backend/initialization.hpp"
+#include "aquaev/core/time.hpp"
+
+#include "backend_test_helpers.hpp"
+
+using namespace aquaev;
+using namespace aquaev::backend;
+
+namespace {
+
+struct RunSummary {
+  double ate_rmse = 0.0;
+  double path_length = 0.0;
+  int valid = 0;
+  int tracking = 0;
+  double mean_solve_ms = 0.0;
+  double max_solve_ms = 0.0;
+  int reinit = 0;
+  long triangulated_sum = 0;
+  std::vector<Eigen::Isometry3d> poses;
+};
+
+RunSummary run(const StereoRig& rig, const test::SimData& d, BackendOptions opt) {
+  Estimator est(rig, opt);
+  RunSummary s;
+  std::vector<Eigen::Vector3d> est_p, gt_p;
+  double solve = 0.0;
+  for (std::size_t k = 0; k < d.frames.size(); ++k) {
+    const FrameResult r = est.add_frame(d.frames[k], d.imu[k]);
+    solve += r.solve_ms;
+    s.max_solve_ms = std::max(s.max_solve_ms, r.solve_ms);
+    s.tracking += r.state == TrackingState::kTracking ? 1 : 0;
+    s.triangulated_sum += r.triangulated;
+    s.reinit = r.reinitialisations;
+    if (!r.pose_valid) continue;
+    ++s.valid;
+    s.poses.push_back(r.T_w_b);
+    est_p.push_back(r.T_w_b.translation());
+    gt_p.push_back(d.gt[k].translation());
+  }
+  s.mean_solve_ms = solve / static_cast<double>(d.frames.size());
+  if (est_p.size() < 3) return s;
+  Eigen::Matrix3Xd A(3, est_p.size()), B(3, gt_p.size());
+  for (std::size_t i = 0; i < est_p.size(); ++i) {
+    A.col(static_cast<Eigen::Index>(i)) = est_p[i];
+    B.col(static_cast<Eigen::Index>(i)) = gt_p[i];
+    if (i > 0) s.path_length += (gt_p[i] - gt_p[i - 1]).norm();
+  }
+  const Eigen::Matrix4d T = Eigen::umeyama(A, B, false);
+  double se = 0.0;
+  for (std::size_t i = 0; i < est_p.size(); ++i) {
+    const Eigen::Vector3d p = T.topLeftCorner<3, 3>() * est_p[i] + T.topRightCorner<3, 1>();
+    se += (p - gt_p[i]).squaredNorm();
+  }
+  s.ate_rmse = std::sqrt(se / static_cast<double>(est_p.size()));
+  return s;
+}
+
+void print(const char* name, const RunSummary& s, std::size_t frames) {
+  std::printf(
+      "[%s] frames %zu valid %d tracking %d reinit %d ATE rmse %.4f m over %.2f m (%.2f %%)"
+      " solve mean %.2f ms max %.2f ms\n",
+      name, frames, s.valid, s.tracking, s.reinit, s.ate_rmse, s.path_length,
+      100.0 * s.ate_rmse / std::max(s.path_length, 1e-9), s.mean_solve_ms, s.max_solve_ms);
+}
+
+}  // namespace
+
+TEST(test_backend_estimator, StereoOnlyTracksSyntheticFloor) {
+  const StereoRig rig = test::make_rig();
+  const test::SimData d = test::simulate(rig, test::SimOptions{});
+  BackendOptions opt;
+  opt.use_imu = false;
+  const RunSummary s = run(rig, d, opt);
+  print("stereo", s, d.frames.size());
+  EXPECT_EQ(s.reinit, 0);
+  EXPECT_GE(s.valid, static_cast<int>(d.frames.size()) - 1);
+  EXPECT_LT(s.ate_rmse, 0.02 * s.path_length);
+  EXPECT_LT(s.ate_rmse, 0.05);
+}
+
+TEST(test_backend_estimator, StereoInertialTracksSyntheticFloor) {
+  const StereoRig rig = test::make_rig();
+  const test::SimData d = test::simulate(rig, test::SimOptions{});
+  BackendOptions opt;
+  opt.use_imu = true;
+  const RunSummary s = run(rig, d, opt);
+  print("stereo+imu", s, d.frames.size());
+  EXPECT_EQ(s.reinit, 0);
+  EXPECT_GE(s.valid, static_cast<int>(d.frames.size()) - 30);  // alignment takes a few frames
+  EXPECT_LT(s.ate_rmse, 0.02 * s.path_length);
+  EXPECT_LT(s.ate_rmse, 0.05);
+}
+
+TEST(test_backend_estimator, SameInputGivesSameTrajectory) {
+  const StereoRig rig = test::make_rig();
+  test::SimOptions so;
+  so.duration_s = 3.0;
+  const test::SimData d = test::simulate(rig, so);
+  BackendOptions opt;
+  opt.solver.max_solve_time_s = 10.0;  // iteration-limited only, so the result is deterministic
+  const RunSummary a = run(rig, d, opt), b = run(rig, d, opt);
+  ASSERT_EQ(a.poses.size(), b.poses.size());
+  ASSERT_GT(a.poses.size(), 10u);
+  for (std::size_t i = 0; i < a.poses.size(); ++i) {
+    EXPECT_EQ(a.poses[i].matrix(), b.poses[i].matrix()) << "frame " << i;
+  }
+}
+
+TEST(test_backend_estimator, LatestFirstTriangulatesMoreThanFirstOnly) {
+  const StereoRig rig = test::make_rig();
+  test::SimOptions so;
+  so.duration_s = 3.0;
+  so.stereo_miss = 0.5;
+  const test::SimData d = test::simulate(rig, so);
+  BackendOptions opt;
+  opt.use_imu = false;
+  const RunSummary latest = run(rig, d, opt);
+  opt.triangulation.mode = TriangulationMode::kFirstOnly;
+  const RunSummary first = run(rig, d, opt);
+  std::printf("triangulated per frame: latest-first %.1f, first-only %.1f\n",
+              static_cast<double>(latest.triangulated_sum) / d.frames.size(),
+              static_cast<double>(first.triangulated_sum) / d.frames.size());
+  EXPECT_GT(latest.triangulated_sum, first.triangulated_sum * 11 / 10);
+}
+
+TEST(test_backend_estimator, ReinitialisesAfterLosingAllTracksAndContinues) {
+  const StereoRig rig = test::make_rig();
+  test::SimOptions so;
+  so.duration_s = 4.0;
+  test::SimData d = test::simulate(rig, so);
+  for (int k = 30; k < 33; ++k) d.frames[k].features.clear();  // the front end loses everything
+  BackendOptions opt;
+  opt.use_imu = false;
+  Estimator est(rig, opt);
+  int lost = 0, valid_after = 0;
+  Eigen::Isometry3d before = Eigen::Isometry3d::Identity();
+  for (std::size_t k = 0; k < d.frames.size(); ++k) {
+    const FrameResult r = est.add_frame(d.frames[k], d.imu[k]);
+    if (r.state == TrackingState::kLost) ++lost;
+    if (k == 29) before = r.T_w_b;
+    if (k > 40 && r.pose_valid) {
+      ++valid_after;
+      // The trajectory continues from the last good pose: no jump back to the origin.
+      const Eigen::Vector3d gt_rel =
+          (d.gt[29].inverse() * d.gt[k]).translation();  // relative motion since frame 29
+      EXPECT_LT(((before.inverse() * r.T_w_b).translation() - gt_rel).norm(), 0.5) << k;
+    }
+  }
+  EXPECT_GE(lost, 1);
+  EXPECT_GE(est.stats().reinitialisations, 1);
+  EXPECT_GT(valid_after, 30);
+  EXPECT_FALSE(est.map_points().empty());
+}
+
+TEST(test_backend_estimator, ImuAlignmentRecoversGravityAndGyroBias) {
+  // Exact poses plus IMU with a gyro bias: the alignment finds the bias and gravity.
+  const test::Trajectory tr = test::floor_trajectory();
+  const Eigen::Vector3d bg(0.01, -0.02, 0.015);
+  std::vector<Eigen::Isometry3d> T;
+  std::vector<Eigen::Matrix3d> R;
+  std::vector<std::unique_ptr<Preintegration>> pre;
+  std::vector<const Preintegration*> ptr;
+  std::vector<ImuSample> imu;
+  for (TimeNs t = 0; t <= 1'000'000'000; t += 2'000'000) {
+    auto s = tr.imu(t);
+    s.gyro += bg;
+    imu.push_back(s);
+  }
+  for (int k = 0; k < 8; ++k) {
+    const double ts = 0.1 * k;
+    Eigen::Isometry3d Tk = Eigen::Isometry3d::Identity();
+    Tk.linear() = tr.R(ts);
+    Tk.translation() = tr.p(ts);
+    T.push_back(Tk);
+    R.push_back(Tk.linear());
+    pre.push_back(std::make_unique<Preintegration>(Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                                                   ImuNoise{}));
+    if (k > 0) integrate_samples(*pre.back(), imu, from_seconds(ts - 0.1), from_seconds(ts));
+    ptr.push_back(pre.back().get());
+  }
+  const Eigen::Vector3d bg_est = estimate_gyro_bias(R, ptr);
+  EXPECT_NEAR((bg_est - bg).norm(), 0.0, 5e-4);
+  for (std::size_t k = 1; k < pre.size(); ++k) pre[k]->repropagate(Eigen::Vector3d::Zero(), bg_est);
+  const auto vg = estimate_velocity_gravity(T, ptr, 9.81);
+  ASSERT_TRUE(vg);
+  EXPECT_NEAR(vg->g_norm_free, 9.81, 0.1);
+  EXPECT_NEAR((vg->g_w - Eigen::Vector3d(0, 0, -9.81)).norm(), 0.0, 0.05);
+  for (int k = 0; k < 8; ++k) EXPECT_NEAR((vg->v_w[k] - tr.v(0.1 * k)).norm(), 0.0, 0.02) << k;
+}

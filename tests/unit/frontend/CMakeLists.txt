@@ -1,0 +1,8 @@
+aquaev_add_test(test_frontend
+  SOURCES
+    test_frontend_prior.cpp
+    test_frontend_tracker.cpp
+    test_frontend_stereo.cpp
+    test_frontend_frontend.cpp
+  DEPS aquaev::frontend aquaev::frontend_synthetic
+)

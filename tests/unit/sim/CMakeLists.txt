@@ -1,0 +1,2 @@
+aquaev_add_test(test_sim_simulator SOURCES test_simulator.cpp DEPS aquaev::sim)
+aquaev_add_test(test_sim_dataset SOURCES test_dataset.cpp DEPS aquaev::sim_io aquaev::io nlohmann_json::nlohmann_json)
