@@ -34,7 +34,7 @@ frontend:
       min_eig_threshold: 0.0001
   stereo:
     prior: adaptive
-    initial_depth_m: 0.0
+    initial_depth_m: 1.0
     eps_fb_px: 1.0
     max_epipolar_px: 3.0
     require_positive_depth: true
