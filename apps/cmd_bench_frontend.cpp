@@ -19,6 +19,7 @@
 #include "aquaev/io/yaml_params.hpp"
 #include "aquaev/pipeline/config.hpp"
 
+#include "bench_util.hpp"
 #include "commands.hpp"
 
 namespace aquaev::app {
@@ -32,19 +33,6 @@ struct BenchFrontendArgs {
   int threads = 1;
   std::string config;  ///< optional YAML whose frontend section replaces the defaults
 };
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t m = v.size() / 2;
-  return v.size() % 2 == 1 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
-
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
 
 frontend::FrontendOptions options_for(const frontend::FrontendOptions& base,
                                       frontend::PriorMode mode, double seed_depth) {

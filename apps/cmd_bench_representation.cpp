@@ -18,6 +18,7 @@
 #include "aquaev/representation/synthetic_events.hpp"
 #include "aquaev/representation/tau_controller.hpp"
 
+#include "bench_util.hpp"
 #include "commands.hpp"
 
 namespace aquaev::app {
@@ -30,19 +31,6 @@ struct BenchRepresentationArgs {
   int repeat = 200;
   double speed = 0.3;
 };
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t m = v.size() / 2;
-  return v.size() % 2 == 1 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
-
-double thread_cpu_ms() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
 
 /// Median wall and thread-CPU milliseconds of fn over n calls.
 template <class F>

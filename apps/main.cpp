@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 
 #include "aquaev/core/error.hpp"
+
 #include "commands.hpp"
 
 int main(int argc, char** argv) {

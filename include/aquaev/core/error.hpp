@@ -1,5 +1,6 @@
 #pragma once
-/// \file The exception types that the command-line program turns into one-line errors (exit code 2).
+/// \file The exception types that the command-line program turns into one-line errors (exit code
+/// 2).
 
 #include <stdexcept>
 #include <string>

@@ -14,12 +14,12 @@ namespace aquaev {
 /// One tracked feature in one frame. Pixels are distorted (as observed on the time surface);
 /// xn_* are undistorted normalized coordinates (x/z, y/z) in the respective camera.
 struct FeatureObservation {
-  std::uint64_t id = 0;                          ///< stable across frames while tracked
+  std::uint64_t id = 0;  ///< stable across frames while tracked
   Eigen::Vector2d uv_left = Eigen::Vector2d::Zero();
   Eigen::Vector2d xn_left = Eigen::Vector2d::Zero();
-  std::optional<Eigen::Vector2d> uv_right;       ///< stereo match, if accepted
+  std::optional<Eigen::Vector2d> uv_right;  ///< stereo match, if accepted
   std::optional<Eigen::Vector2d> xn_right;
-  int age = 0;                                   ///< frames tracked so far (0 = new)
+  int age = 0;  ///< frames tracked so far (0 = new)
 };
 
 /// Features of one stereo frame at t_ns.

@@ -63,7 +63,9 @@ struct Range {
 inline Range any() { return {}; }
 inline Range positive() { return {0.0, std::numeric_limits<double>::infinity(), true, false}; }
 inline Range non_negative() { return {0.0, std::numeric_limits<double>::infinity(), false, false}; }
-inline Range at_least(double lo) { return {lo, std::numeric_limits<double>::infinity(), false, false}; }
+inline Range at_least(double lo) {
+  return {lo, std::numeric_limits<double>::infinity(), false, false};
+}
 inline Range greater_than(double lo) {
   return {lo, std::numeric_limits<double>::infinity(), true, false};
 }

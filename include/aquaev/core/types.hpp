@@ -15,10 +15,10 @@ using TimeNs = std::int64_t;
 
 /// One change-detection event. Fields are ordered for a 16-byte layout.
 struct Event {
-  TimeNs t_ns = 0;          ///< timestamp [ns]
-  std::uint16_t x = 0;      ///< column [px], 0 = left
-  std::uint16_t y = 0;      ///< row [px], 0 = top
-  bool polarity = false;    ///< true = ON (brightness increase), false = OFF
+  TimeNs t_ns = 0;        ///< timestamp [ns]
+  std::uint16_t x = 0;    ///< column [px], 0 = left
+  std::uint16_t y = 0;    ///< row [px], 0 = top
+  bool polarity = false;  ///< true = ON (brightness increase), false = OFF
   friend bool operator==(const Event&, const Event&) = default;
 };
 static_assert(sizeof(Event) == 16, "Event is expected to be 16 bytes");
