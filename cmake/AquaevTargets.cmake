@@ -33,7 +33,7 @@ function(aquaev_add_library module)
   aquaev_set_warnings(${target})
 endfunction()
 
-# aquaev_add_test(<name> SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s])
+# aquaev_add_test(<name> SOURCES ... DEPS ... [LABELS label] [TIMEOUT s])  (one label: unit or e2e)
 # One GoogleTest executable, its cases registered with ctest one by one.
 function(aquaev_add_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})

@@ -1,4 +1,5 @@
-# End-to-end: the real pipeline on simulated data (labels e2e + heavy; kept few).
+# End-to-end: the real pipeline on simulated data. Label "e2e" marks the heavy tests (kept few);
+# `ctest -LE e2e` runs everything else. One label per test: gtest_discover_tests cannot pass lists.
 aquaev_add_test(test_e2e_smoke SOURCES test_e2e_smoke.cpp
   DEPS aquaev::pipeline aquaev::sim_io aquaev::eval
-  LABELS "e2e;heavy" TIMEOUT 900)
+  LABELS e2e TIMEOUT 900)
