@@ -27,7 +27,7 @@ frontend:
     ransac_threshold_px: 1.0
     ransac_confidence: 0.99
     klt:
-      win_size: 15
+      win_size: 11
       max_level: 2
       max_iterations: 30
       epsilon: 0.01
@@ -39,7 +39,7 @@ frontend:
     max_epipolar_px: 3.0
     require_positive_depth: true
     klt:
-      win_size: 15
+      win_size: 11
       max_level: 2
       max_iterations: 30
       epsilon: 0.01

@@ -9,7 +9,7 @@ namespace aquaev::frontend {
 
 /// Pyramidal Lucas-Kanade settings (cv::calcOpticalFlowPyrLK).
 struct KltOptions {
-  int win_size = 15;                ///< square window side [px]
+  int win_size = 11;                ///< square window side [px] (docs/frontend.md: why 11)
   int max_level = 2;                ///< pyramid levels above the full image
   int max_iterations = 30;          ///< per level
   double epsilon = 0.01;            ///< stop when the update is below this [px]

@@ -77,7 +77,7 @@ TEST(FrontendFrontend, OptionsPrintAllKeys) {
   const std::string y = out.str();
   for (const char* key : {"tracker:", "max_features: 250", "stereo:", "prior: adaptive",
                           "eps_fb_px:", "initial_depth_m:", "max_epipolar_px:", "klt:",
-                          "win_size: 15", "max_level: 2", "stereo_enabled: true"}) {
+                          "win_size: 11", "max_level: 2", "stereo_enabled: true"}) {
     EXPECT_NE(y.find(key), std::string::npos) << key << "\n" << y;
   }
   FrontendOptions a, b;
