@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr std::size_t kBlockBytes = 1 << 20;   // read size
-constexpr std::size_t kEventsPerRead = 16384;  // event lines per read_one()
+constexpr std::size_t kEventsPerRead = 16384;  // event lines per read_more()
 
 /// Splits a file into lines, block by block; skips blank and '#' lines.
 class LineReader {
@@ -227,7 +227,7 @@ Layout find_layout(const fs::path& root) {
   return l;
 }
 
-class EcdSource final : public EventSource {
+class EcdSource final : public PacketizedSource {
  public:
   EcdSource(const std::string& path, const SourceOptions& options) : opt_(options) {
     const Layout l = find_layout(path);
@@ -256,16 +256,6 @@ class EcdSource final : public EventSource {
     pk_ = std::make_unique<Packetizer>(opt_, info_.has_right, info_.has_imu);
   }
 
-  std::optional<StereoEventPacket> next() override {
-    while (!pk_->ready()) {
-      if (!read_some()) {
-        pk_->finish();
-        break;
-      }
-    }
-    return pk_->next();
-  }
-  [[nodiscard]] SourceInfo info() const override { return info_; }
   [[nodiscard]] SourceStats stats() const override {
     SourceStats s = pk_->stats();
     s.dropped_out_of_bounds += left_.out_of_bounds + right_.out_of_bounds;
@@ -274,7 +264,7 @@ class EcdSource final : public EventSource {
 
  private:
   /// One block of left events, then right/IMU/GT up to the left's latest time.
-  bool read_some() {
+  bool read_more() override {
     bool more = false;
     if (!left_.ended) {
       scratch_.clear();
@@ -327,8 +317,6 @@ class EcdSource final : public EventSource {
   std::unique_ptr<LineReader> imu_, gt_;
   TimeNs imu_t_ = std::numeric_limits<TimeNs>::min(), gt_t_ = std::numeric_limits<TimeNs>::min();
   EventArray scratch_;
-  std::unique_ptr<Packetizer> pk_;
-  SourceInfo info_;
 };
 
 }  // namespace

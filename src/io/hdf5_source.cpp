@@ -245,7 +245,7 @@ std::unique_ptr<EventStream> open_right(const std::string& path, const EventStre
   return std::make_unique<EventStream>(r.string(), "");
 }
 
-class Hdf5Source final : public EventSource {
+class Hdf5Source final : public PacketizedSource {
  public:
   Hdf5Source(const std::string& path, const SourceOptions& options)
       : opt_(options), left_(path, "") {
@@ -264,20 +264,9 @@ class Hdf5Source final : public EventSource {
     }
     pk_ = std::make_unique<Packetizer>(opt_, info_.has_right, false);
   }
-  std::optional<StereoEventPacket> next() override {
-    while (!pk_->ready()) {
-      if (!read_some()) {
-        pk_->finish();
-        break;
-      }
-    }
-    return pk_->next();
-  }
-  [[nodiscard]] SourceInfo info() const override { return info_; }
-  [[nodiscard]] SourceStats stats() const override { return pk_->stats(); }
 
  private:
-  bool read_some() {
+  bool read_more() override {
     bool more = false;
     scratch_.clear();
     if (left_.read(scratch_, kEventsPerRead)) {
@@ -306,8 +295,6 @@ class Hdf5Source final : public EventSource {
   EventStream left_;
   std::unique_ptr<EventStream> right_;
   EventArray scratch_, right_scratch_;
-  std::unique_ptr<Packetizer> pk_;
-  SourceInfo info_;
 };
 
 }  // namespace

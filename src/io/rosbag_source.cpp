@@ -105,7 +105,7 @@ struct EventDecoder {
   }
 };
 
-class RosbagSource final : public EventSource {
+class RosbagSource final : public PacketizedSource {
  public:
   RosbagSource(const std::string& path, const SourceOptions& options) : path_(path), opt_(options) {
     open_bag(bag_, path);
@@ -117,18 +117,6 @@ class RosbagSource final : public EventSource {
       throw InputError(fmt::format("{}: {}", path, e.what()));
     }
   }
-
-  std::optional<StereoEventPacket> next() override {
-    while (!pk_->ready()) {
-      if (!read_one()) {
-        pk_->finish();
-        break;
-      }
-    }
-    return pk_->next();
-  }
-  [[nodiscard]] SourceInfo info() const override { return info_; }
-  [[nodiscard]] SourceStats stats() const override { return pk_->stats(); }
 
  private:
   enum Role { kLeft = 0, kRight = 1, kImu = 2, kGt = 3 };
@@ -275,7 +263,7 @@ class RosbagSource final : public EventSource {
   }
 
   /// Reads and decodes one message; false at the end of the bag.
-  bool read_one() {
+  bool read_more() override {
     if (it_ == view_->end()) return false;
     std::string topic;
     try {
@@ -327,8 +315,6 @@ class RosbagSource final : public EventSource {
   rosbag::View::iterator it_;
   std::vector<std::uint8_t> buf_;
   EventArray scratch_;
-  std::unique_ptr<Packetizer> pk_;
-  SourceInfo info_;
 };
 
 }  // namespace

@@ -4,11 +4,13 @@
 #include <algorithm>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "aquaev/core/types.hpp"
 #include "aquaev/io/event_source.hpp"
 #include "aquaev/io/inspect.hpp"
+#include "aquaev/io/packetizer.hpp"
 
 namespace aquaev::io::detail {
 
@@ -34,5 +36,28 @@ inline std::uint64_t drop_out_of_bounds(EventArray& events, std::size_t from, st
   events.erase(kept, events.end());
   return n;
 }
+
+/// A source whose reader feeds a Packetizer: next() reads until a packet is ready or the input
+/// ends. Subclasses implement read_more() (one message or batch; false at the end).
+class PacketizedSource : public EventSource {
+ public:
+  std::optional<StereoEventPacket> next() final {
+    while (!pk_->ready()) {
+      if (!read_more()) {
+        pk_->finish();
+        break;
+      }
+    }
+    return pk_->next();
+  }
+  [[nodiscard]] SourceInfo info() const override { return info_; }
+  [[nodiscard]] SourceStats stats() const override { return pk_->stats(); }
+
+ protected:
+  /// Reads the next message or batch into pk_; false at the end of the input.
+  virtual bool read_more() = 0;
+  std::unique_ptr<Packetizer> pk_;
+  SourceInfo info_;
+};
 
 }  // namespace aquaev::io::detail
