@@ -4,8 +4,10 @@
 ///
 /// Writes two dvs_msgs bags with io::BagWriter (S seconds and 10 x S seconds of stereo events at
 /// the given rate, 1 kHz IMU), then reads each in a fresh process (`bench_io --read BAG`) through
-/// open_event_source and reports events/s on one core and the peak resident memory (VmHWM from
-/// /proc/self/status). Also times the bare decoders (dvs_msgs/EventArray, EVT 3.0) on memory.
+/// open_event_source and reports events/s (per wall second and per CPU second of the reading
+/// process, which is single-threaded: the CPU figure is the one-core rate even on a busy machine)
+/// and the peak resident memory (VmHWM from /proc/self/status) of both bags and their ratio.
+/// Also times the bare decoders (dvs_msgs/EventArray, EVT 3.0) on memory.
 /// Target (issue #3): >= 20 M events/s; peak memory must not grow with the bag's length.
 
 #include <chrono>
@@ -18,6 +20,7 @@
 #include <string>
 
 #include <fmt/format.h>
+#include <sys/resource.h>
 
 #include "aquaev/core/time.hpp"
 #include "aquaev/io/bag_writer.hpp"
@@ -36,6 +39,13 @@ long vm_hwm_kib() {
     if (line.rfind("VmHWM:", 0) == 0) return std::strtol(line.c_str() + 6, nullptr, 10);
   }
   return -1;
+}
+
+double cpu_seconds() {
+  rusage u{};
+  ::getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
 double seconds_since(Clock::time_point t0) {
@@ -72,9 +82,10 @@ std::uint64_t write_bag(const std::string& path, double rate, double seconds) {
   return total;
 }
 
-/// Child mode: read one bag, print "events seconds vmhwm_kib packets".
+/// Child mode: read one bag, print "events seconds vmhwm_kib packets open_seconds cpu_seconds".
 int read_mode(const std::string& path) {
   const auto t0 = Clock::now();
+  const double c0 = cpu_seconds();
   auto src = io::open_event_source(path, io::SourceOptions{});
   const double open_s = seconds_since(t0);
   std::uint64_t n = 0, packets = 0;
@@ -83,14 +94,15 @@ int read_mode(const std::string& path) {
     ++packets;
   }
   const double s = seconds_since(t0);
-  std::printf("%llu %.6f %ld %llu %.6f\n", static_cast<unsigned long long>(n), s, vm_hwm_kib(),
-              static_cast<unsigned long long>(packets), open_s);
+  const double cpu = cpu_seconds() - c0;
+  std::printf("%llu %.6f %ld %llu %.6f %.6f\n", static_cast<unsigned long long>(n), s, vm_hwm_kib(),
+              static_cast<unsigned long long>(packets), open_s, cpu);
   return 0;
 }
 
 struct ReadResult {
   std::uint64_t events = 0, packets = 0;
-  double seconds = 0, open_seconds = 0;
+  double seconds = 0, open_seconds = 0, cpu_seconds = 0;
   long hwm_kib = 0;
 };
 
@@ -100,8 +112,8 @@ ReadResult read_fresh(const std::string& self, const std::string& bag) {
   ReadResult r;
   if (f == nullptr) return r;
   unsigned long long ev = 0, pk = 0;
-  if (std::fscanf(f, "%llu %lf %ld %llu %lf", &ev, &r.seconds, &r.hwm_kib, &pk, &r.open_seconds) !=
-      5) {
+  if (std::fscanf(f, "%llu %lf %ld %llu %lf %lf", &ev, &r.seconds, &r.hwm_kib, &pk, &r.open_seconds,
+                  &r.cpu_seconds) != 6) {
     r.seconds = -1;
   }
   ::pclose(f);
@@ -189,21 +201,25 @@ int main(int argc, char** argv) {
     const std::string self = std::filesystem::canonical("/proc/self/exe").string();
     std::printf("stereo dvs_msgs bags, %.2g events/s per camera, 30 Hz messages, 1 kHz IMU\n",
                 rate);
-    std::printf("%-6s %7s %10s %8s %9s %9s %8s %13s %10s\n", "bag", "seconds", "events", "MB",
-                "open [s]", "total [s]", "M ev/s", "M ev/s (read)", "VmHWM [MB]");
+    std::printf("%-6s %7s %10s %8s %9s %9s %8s %13s %12s %10s\n", "bag", "seconds", "events", "MB",
+                "open [s]", "total [s]", "M ev/s", "M ev/s (read)", "M ev/CPU-s", "VmHWM [MB]");
+    double hwm[2] = {0, 0};
     for (double len : {seconds, 10 * seconds}) {
       const std::string bag = (dir / fmt::format("bench_{:.0f}s.bag", len)).string();
       const std::uint64_t written = write_bag(bag, rate, len);
       const ReadResult r = read_fresh(self, bag);
       const double ev = static_cast<double>(r.events);
-      std::printf("%-6s %7.1f %10llu %8.1f %9.3f %9.3f %8.1f %13.1f %10.1f%s\n",
+      std::printf("%-6s %7.1f %10llu %8.1f %9.3f %9.3f %8.1f %13.1f %12.1f %10.1f%s\n",
                   len == seconds ? "short" : "long", len, static_cast<unsigned long long>(r.events),
                   static_cast<double>(std::filesystem::file_size(bag)) / 1e6, r.open_seconds,
                   r.seconds, 1e-6 * ev / r.seconds, 1e-6 * ev / (r.seconds - r.open_seconds),
-                  static_cast<double>(r.hwm_kib) / 1024.0,
+                  1e-6 * ev / r.cpu_seconds, static_cast<double>(r.hwm_kib) / 1024.0,
                   r.events == written ? "" : "  (EVENT COUNT MISMATCH)");
+      hwm[len == seconds ? 0 : 1] = static_cast<double>(r.hwm_kib) / 1024.0;
       if (keep.empty()) std::filesystem::remove(bag);
     }
+    std::printf("peak memory: short %.1f MB, long (10x) %.1f MB, long/short %.3f (+%.1f MB)\n",
+                hwm[0], hwm[1], hwm[0] > 0 ? hwm[1] / hwm[0] : 0.0, hwm[1] - hwm[0]);
     if (keep.empty()) std::filesystem::remove_all(dir);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_io: %s\n", e.what());

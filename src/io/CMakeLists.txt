@@ -1,6 +1,8 @@
 # aquaev_io: every input format behind io::EventSource, the bag writer, the strict YAML reader and
-# calibration import. ROS bag and HDF5 sources compile only when their optional component is on;
-# AQUAEV_HAVE_ROSBAG / AQUAEV_HAVE_HDF5 (0 or 1) tell dependants which are in.
+# calibration import. ROS bags are read by our own streaming reader (bag_reader.cpp, always built;
+# bz2 / lz4 chunks need libbz2 / liblz4, each optional); the bag writer needs rosbag_storage and
+# HDF5 sources need HDF5, each an optional component. AQUAEV_HAVE_ROSBAG (the writer) /
+# AQUAEV_HAVE_HDF5 (0 or 1) tell dependants which are in.
 set(AQUAEV_IO_SOURCES
   yaml_params.cpp
   ros_messages.cpp
@@ -8,12 +10,11 @@ set(AQUAEV_IO_SOURCES
   event_source.cpp
   ecd_source.cpp
   bag_writer.cpp
+  bag_reader.cpp
+  rosbag_source.cpp
 )
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/kalibr.cpp")
   list(APPEND AQUAEV_IO_SOURCES kalibr.cpp)
-endif()
-if(AQUAEV_HAVE_ROSBAG)
-  list(APPEND AQUAEV_IO_SOURCES rosbag_source.cpp)
 endif()
 if(AQUAEV_HAVE_HDF5 AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/hdf5_source.cpp")
   list(APPEND AQUAEV_IO_SOURCES hdf5_source.cpp)
@@ -37,3 +38,21 @@ if(AQUAEV_IO_HDF5)
   target_link_libraries(aquaev_io PRIVATE aquaev_hdf5_deps)
 endif()
 target_compile_definitions(aquaev_io PUBLIC AQUAEV_HAVE_HDF5=${AQUAEV_IO_HDF5})
+
+# Chunk decompression for the bag reader (Debian: libbz2-dev, liblz4-dev).
+find_package(BZip2 QUIET)
+find_path(AQUAEV_LZ4_INCLUDE_DIR lz4frame.h)
+find_library(AQUAEV_LZ4_LIBRARY lz4)
+if(BZip2_FOUND)
+  target_link_libraries(aquaev_io PRIVATE BZip2::BZip2)
+  set_property(SOURCE bag_reader.cpp APPEND PROPERTY COMPILE_DEFINITIONS AQUAEV_IO_BZ2=1)
+else()
+  message(STATUS "AquaEV: libbz2 not found: bz2-compressed bag chunks are an error")
+endif()
+if(AQUAEV_LZ4_INCLUDE_DIR AND AQUAEV_LZ4_LIBRARY)
+  target_include_directories(aquaev_io SYSTEM PRIVATE "${AQUAEV_LZ4_INCLUDE_DIR}")
+  target_link_libraries(aquaev_io PRIVATE "${AQUAEV_LZ4_LIBRARY}")
+  set_property(SOURCE bag_reader.cpp APPEND PROPERTY COMPILE_DEFINITIONS AQUAEV_IO_LZ4=1)
+else()
+  message(STATUS "AquaEV: liblz4 not found: lz4-compressed bag chunks are an error")
+endif()

@@ -1,13 +1,18 @@
 /// Event Camera Dataset folders (Mueggler et al.): events.txt `t x y p`, imu.txt
 /// `t ax ay az gx gy gz`, groundtruth.txt `t px py pz qx qy qz qw`, times in seconds. Stereo:
 /// left/ and right/ sub-folders each with events.txt (imu.txt, groundtruth.txt at the top or in
-/// left/). Files are read in blocks; memory does not grow with their length.
+/// left/). Files are read in blocks; memory does not grow with their length. info() gives the
+/// time span of the event files (their first and last lines) and the sensor size from the header of
+/// the first frame image (images.txt / images/*.png), which ECD folders carry; without frames
+/// the size is unknown (0) and `aquaev inspect` measures the events' extent instead.
 
 #include <charconv>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 
@@ -30,9 +35,15 @@ constexpr std::size_t kEventsPerRead = 16384;  // event lines per read_more()
 /// Splits a file into lines, block by block; skips blank and '#' lines.
 class LineReader {
  public:
-  explicit LineReader(const fs::path& path) : path_(path.string()) {
+  /// Reads from byte `from` on (> 0: the partial first line is skipped; for reading the tail).
+  explicit LineReader(const fs::path& path, long from = 0) : path_(path.string()), tail_(from > 0) {
     f_ = std::fopen(path_.c_str(), "rb");
     if (f_ == nullptr) throw InputError(fmt::format("{}: cannot open", path_));
+    if (tail_) {
+      std::fseek(f_, from - 1, SEEK_SET);
+      std::string_view skipped;
+      raw_line(skipped);  // the rest of the line that byte from-1 belongs to
+    }
   }
   ~LineReader() {
     if (f_ != nullptr) std::fclose(f_);
@@ -43,19 +54,7 @@ class LineReader {
   /// The next data line, or false at the end of the file.
   bool next(std::string_view& line) {
     for (;;) {
-      const std::size_t nl = buf_.find('\n', pos_);
-      if (nl == std::string::npos) {
-        if (!fill()) {
-          if (pos_ >= buf_.size()) return false;
-          line = std::string_view(buf_).substr(pos_);  // last line without '\n'
-          pos_ = buf_.size();
-        } else {
-          continue;
-        }
-      } else {
-        line = std::string_view(buf_).substr(pos_, nl - pos_);
-        pos_ = nl + 1;
-      }
+      if (!raw_line(line)) return false;
       ++line_no_;
       while (!line.empty() && (line.back() == '\r' || line.back() == ' ' || line.back() == '\t')) {
         line.remove_suffix(1);
@@ -67,10 +66,29 @@ class LineReader {
       return true;
     }
   }
-  [[nodiscard]] std::string where() const { return fmt::format("{}:{}", path_, line_no_); }
+  [[nodiscard]] std::string where() const {
+    return tail_ ? fmt::format("{}: near the end", path_) : fmt::format("{}:{}", path_, line_no_);
+  }
   [[nodiscard]] const std::string& path() const { return path_; }
 
  private:
+  /// The next line as it is in the file (without '\n'); false at the end.
+  bool raw_line(std::string_view& line) {
+    for (;;) {
+      const std::size_t nl = buf_.find('\n', pos_);
+      if (nl != std::string::npos) {
+        line = std::string_view(buf_).substr(pos_, nl - pos_);
+        pos_ = nl + 1;
+        return true;
+      }
+      if (!fill()) {
+        if (pos_ >= buf_.size()) return false;
+        line = std::string_view(buf_).substr(pos_);  // last line without '\n'
+        pos_ = buf_.size();
+        return true;
+      }
+    }
+  }
   bool fill() {
     if (eof_) return false;
     buf_.erase(0, pos_);
@@ -88,6 +106,7 @@ class LineReader {
   std::size_t pos_ = 0;
   std::size_t line_no_ = 0;
   bool eof_ = false;
+  bool tail_ = false;
 };
 
 /// Whitespace-separated fields of one line.
@@ -186,6 +205,57 @@ struct EventFile {
   }
 };
 
+/// The times of the first and last data lines of a text file (nullopt when it has none).
+std::optional<std::pair<TimeNs, TimeNs>> first_last_time(const fs::path& path) {
+  constexpr long kTailBytes = 1 << 16;  // the last data line lies in the last 64 kB
+  std::string_view line;
+  LineReader head(path);
+  if (!head.next(line)) return std::nullopt;
+  const TimeNs first = Fields(line, head).time();
+  const auto size = static_cast<long>(fs::file_size(path));
+  LineReader tail(path, std::max(0L, size - kTailBytes));
+  std::string last;
+  while (tail.next(line)) last.assign(line);
+  if (last.empty()) return std::pair{first, first};
+  return std::pair{first, Fields(last, tail).time()};
+}
+
+/// Width and height from a PNG file's IHDR chunk; nullopt when it is not a PNG.
+std::optional<std::pair<int, int>> png_size(const fs::path& path) {
+  std::FILE* f = std::fopen(path.string().c_str(), "rb");
+  if (f == nullptr) return std::nullopt;
+  unsigned char h[24];
+  const std::size_t n = std::fread(h, 1, sizeof h, f);
+  std::fclose(f);
+  static constexpr unsigned char kSig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (n < sizeof h || std::memcmp(h, kSig, 8) != 0 || std::memcmp(h + 12, "IHDR", 4) != 0)
+    return std::nullopt;
+  const auto be = [&](int at) {
+    return static_cast<int>((std::uint32_t{h[at]} << 24) | (std::uint32_t{h[at + 1]} << 16) |
+                            (std::uint32_t{h[at + 2]} << 8) | std::uint32_t{h[at + 3]});
+  };
+  return std::pair{be(16), be(20)};
+}
+
+/// The sensor size from the first frame of an ECD folder (images.txt `t images/x.png`, else any
+/// images/*.png); nullopt without frames.
+std::optional<std::pair<int, int>> frame_size(const fs::path& dir) {
+  if (fs::is_regular_file(dir / "images.txt")) {
+    LineReader r(dir / "images.txt");
+    std::string_view line;
+    if (r.next(line)) {
+      Fields f(line, r);
+      (void)f.time();
+      if (auto s = png_size(dir / std::string(f.token()))) return s;
+    }
+  }
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(dir / "images", ec)) {
+    if (e.path().extension() == ".png") return png_size(e.path());
+  }
+  return std::nullopt;
+}
+
 ImuSample parse_imu(std::string_view line, const LineReader& r) {
   Fields f(line, r);
   ImuSample s;
@@ -207,6 +277,7 @@ PoseStamped parse_pose(std::string_view line, const LineReader& r) {
 
 struct Layout {
   fs::path left, right, imu, gt;  // empty = absent
+  int width = 0, height = 0;      // from the first frame image (0 = unknown)
 };
 
 Layout find_layout(const fs::path& root) {
@@ -223,6 +294,13 @@ Layout find_layout(const fs::path& root) {
     if (l.imu.empty() && fs::is_regular_file(dir / "imu.txt")) l.imu = dir / "imu.txt";
     if (l.gt.empty() && fs::is_regular_file(dir / "groundtruth.txt"))
       l.gt = dir / "groundtruth.txt";
+  }
+  for (const fs::path& dir : {l.left.parent_path(), root}) {
+    if (const auto s = frame_size(dir)) {
+      l.width = s->first;
+      l.height = s->second;
+      break;
+    }
   }
   return l;
 }
@@ -249,10 +327,22 @@ class EcdSource final : public PacketizedSource {
     info_.has_right = right_.reader != nullptr;
     info_.has_imu = imu_ != nullptr;
     info_.has_ground_truth = gt_ != nullptr;
+    info_.width = l.width;
+    info_.height = l.height;
+    for (const fs::path& p : {l.left, right_.reader ? l.right : fs::path()}) {
+      if (p.empty()) continue;
+      if (const auto span = first_last_time(p)) {
+        const bool first = info_.t_begin_ns == 0 && info_.t_end_ns == 0;
+        info_.t_begin_ns = first ? span->first : std::min(info_.t_begin_ns, span->first);
+        info_.t_end_ns = first ? span->second : std::max(info_.t_end_ns, span->second);
+      }
+    }
     info_.summary = fmt::format(
-        "ecd {}: left {}, {}, IMU {}, ground truth {}, sensor size unknown", path, info_.left_name,
+        "ecd {}: left {}, {}, IMU {}, ground truth {}, sensor {}", path, info_.left_name,
         info_.has_right ? "right " + info_.right_name : "monocular",
-        info_.has_imu ? info_.imu_name : "none", info_.has_ground_truth ? info_.gt_name : "none");
+        info_.has_imu ? info_.imu_name : "none", info_.has_ground_truth ? info_.gt_name : "none",
+        l.width > 0 ? fmt::format("{}x{} (first frame image)", l.width, l.height)
+                    : std::string("size unknown (no frame images)"));
     pk_ = std::make_unique<Packetizer>(opt_, info_.has_right, info_.has_imu);
   }
 
@@ -269,6 +359,7 @@ class EcdSource final : public PacketizedSource {
     if (!left_.ended) {
       scratch_.clear();
       more |= left_.read(scratch_, kEventsPerRead, std::numeric_limits<TimeNs>::max());
+      drop(scratch_);
       if (!scratch_.empty()) {
         pk_->add_events(0, scratch_);
         pk_->end_left_message();
@@ -280,6 +371,7 @@ class EcdSource final : public PacketizedSource {
       scratch_.clear();
       right_.read(scratch_, left_.ended ? kEventsPerRead : std::numeric_limits<std::size_t>::max(),
                   until);
+      drop(scratch_);
       if (!scratch_.empty()) pk_->add_events(1, scratch_);
       more = more || !right_.ended;
     }
@@ -292,6 +384,13 @@ class EcdSource final : public PacketizedSource {
       return true;
     });
     return more;
+  }
+
+  /// Drops (and counts) events outside the sensor when its size is known.
+  void drop(EventArray& events) {
+    if (!opt_.drop_out_of_bounds) return;
+    pk_->count_out_of_bounds(drop_out_of_bounds(events, 0, static_cast<std::uint32_t>(info_.width),
+                                                static_cast<std::uint32_t>(info_.height)));
   }
 
   template <class F>

@@ -62,13 +62,7 @@ std::string detect_format(const std::string& path) {
 std::unique_ptr<EventSource> open_event_source(const std::string& path,
                                                const SourceOptions& options) {
   const std::string format = options.format == "auto" ? detect_format(path) : options.format;
-  if (format == "rosbag") {
-#if AQUAEV_HAVE_ROSBAG
-    return detail::open_rosbag(path, options);
-#else
-    not_built(path, "rosbag");
-#endif
-  }
+  if (format == "rosbag") return detail::open_rosbag(path, options);
   if (format == "ecd") return detail::open_ecd(path, options);
   if (format == "hdf5") {
 #if AQUAEV_HAVE_HDF5
@@ -83,13 +77,7 @@ std::unique_ptr<EventSource> open_event_source(const std::string& path,
 
 InputSummary inspect_input(const std::string& path, const std::string& format_in) {
   const std::string format = format_in == "auto" ? detect_format(path) : format_in;
-  if (format == "rosbag") {
-#if AQUAEV_HAVE_ROSBAG
-    return detail::inspect_rosbag(path);
-#else
-    not_built(path, "rosbag");
-#endif
-  }
+  if (format == "rosbag") return detail::inspect_rosbag(path);
   if (format == "ecd") return detail::inspect_ecd(path);
   if (format == "hdf5") {
 #if AQUAEV_HAVE_HDF5

@@ -1,6 +1,7 @@
-/// ROS1 bags through librosbag_storage: rosbag::View streams messages lazily (chunk by chunk);
-/// message bytes are copied out of the bag's chunk buffer once and decoded by hand
-/// (aquaev/io/ros_messages.hpp), so no generated message headers are needed.
+/// ROS1 bags through our own streaming reader (bag_reader.hpp): chunks are decompressed one at a
+/// time as playback reaches them, so memory does not grow with the bag's length (rosbag_storage
+/// builds a per-message index in Bag::open, ~70 B per message). Message bytes are decoded in place
+/// by hand (aquaev/io/ros_messages.hpp), so no generated message headers are needed.
 
 #include <algorithm>
 #include <filesystem>
@@ -8,11 +9,10 @@
 #include <set>
 
 #include <fmt/format.h>
-#include <rosbag/bag.h>
-#include <rosbag/view.h>
 
 #include "aquaev/core/error.hpp"
 #include "aquaev/core/time.hpp"
+#include "aquaev/io/bag_reader.hpp"
 #include "aquaev/io/packetizer.hpp"
 #include "aquaev/io/ros_messages.hpp"
 
@@ -24,47 +24,31 @@ namespace {
 
 using rosmsg::Kind;
 
-TimeNs to_ns(const ros::Time& t) {
-  return static_cast<TimeNs>(t.sec) * kNsPerSecond + static_cast<TimeNs>(t.nsec);
-}
-
-/// The "Stream" that rosbag::MessageInstance::write fills: one advance() with the message size.
-struct ByteSink {
-  std::vector<std::uint8_t>* buf;
-  std::uint8_t* advance(std::uint32_t n) {
-    buf->resize(n);
-    return buf->data();
-  }
-};
-
-void open_bag(rosbag::Bag& bag, const std::string& path) {
+void require_file(const std::string& path) {
   if (!std::filesystem::is_regular_file(path)) {
     throw InputError(fmt::format("{}: no such bag file", path));
   }
-  try {
-    bag.open(path, rosbag::bagmode::Read);
-  } catch (const rosbag::BagUnindexedException&) {
-    throw InputError(fmt::format(
-        "{}: the bag has no index (truncated or not closed); `rosbag reindex` may repair it",
-        path));
-  } catch (const std::exception& e) {
-    throw InputError(fmt::format("{}: not a readable ROS1 bag ({})", path, e.what()));
-  }
 }
 
+/// A topic: the type of its first connection and every connection that carries it.
 struct TopicInfo {
   std::string type, md5;
   Kind kind = Kind::kUnknown;
+  std::vector<std::uint32_t> conns;
+  std::uint64_t messages = 0;
 };
 
-std::map<std::string, TopicInfo> list_topics(const rosbag::Bag& bag) {
+std::map<std::string, TopicInfo> list_topics(const BagReader& bag) {
   std::map<std::string, TopicInfo> topics;
-  rosbag::View all(bag);
-  for (const rosbag::ConnectionInfo* c : all.getConnections()) {
-    TopicInfo& t = topics[c->topic];
-    t.type = c->datatype;
-    t.md5 = c->md5sum;
-    t.kind = rosmsg::kind_of(c->datatype, c->md5sum);
+  for (const auto& [id, c] : bag.connections()) {
+    TopicInfo& t = topics[c.topic];
+    if (t.conns.empty()) {
+      t.type = c.type;
+      t.md5 = c.md5;
+      t.kind = rosmsg::kind_of(c.type, c.md5);
+    }
+    t.conns.push_back(id);
+    t.messages += c.messages;
   }
   return topics;
 }
@@ -74,12 +58,6 @@ std::string describe_topics(const std::map<std::string, TopicInfo>& topics) {
   for (const auto& [name, t] : topics)
     s += fmt::format("{}{} ({})", s.empty() ? "" : ", ", name, t.type);
   return s.empty() ? "none" : s;
-}
-
-/// Reads one message's bytes into buf (inside a try: rosbag throws on corrupt chunks).
-void read_bytes(const rosbag::MessageInstance& m, std::vector<std::uint8_t>& buf) {
-  ByteSink sink{&buf};
-  m.write(sink);
 }
 
 /// Decodes one event message into out (appending); returns sensor size via w/h.
@@ -107,8 +85,8 @@ struct EventDecoder {
 
 class RosbagSource final : public PacketizedSource {
  public:
-  RosbagSource(const std::string& path, const SourceOptions& options) : path_(path), opt_(options) {
-    open_bag(bag_, path);
+  RosbagSource(const std::string& path, const SourceOptions& options)
+      : path_((require_file(path), path)), opt_(options), bag_(path) {
     try {
       setup();
     } catch (const InputError&) {
@@ -122,6 +100,7 @@ class RosbagSource final : public PacketizedSource {
   enum Role { kLeft = 0, kRight = 1, kImu = 2, kGt = 3 };
   struct Stream {
     Role role;
+    std::string topic;
     EventDecoder events;
   };
 
@@ -202,15 +181,17 @@ class RosbagSource final : public PacketizedSource {
     info_.has_imu = !info_.imu_name.empty();
     info_.has_ground_truth = !info_.gt_name.empty();
 
-    std::vector<std::string> selected;
-    for (const auto& [name, s] : streams_) selected.push_back(name);
-    view_ = std::make_unique<rosbag::View>(bag_, rosbag::TopicQuery(selected));
-    if (view_->size() > 0) {
-      info_.t_begin_ns = to_ns(view_->getBeginTime());
-      info_.t_end_ns = to_ns(view_->getEndTime());
+    std::vector<std::uint32_t> selected;
+    for (const auto& [name, s] : streams_) {
+      for (std::uint32_t c : topics.at(name).conns) {
+        selected.push_back(c);
+        by_conn_[c] = &streams_.at(name);
+      }
     }
-    read_sensor_size(left, lt.kind);
-    it_ = view_->begin();
+    bag_.select(selected);
+    info_.t_begin_ns = bag_.begin_ns();
+    info_.t_end_ns = bag_.end_ns();
+    read_sensor_size(topics.at(left).conns, lt.kind);
 
     info_.summary = fmt::format(
         "rosbag {}: left {} ({}){}, {}, IMU {}, ground truth {}, sensor {}x{}", path_, left,
@@ -239,48 +220,46 @@ class RosbagSource final : public PacketizedSource {
   }
 
   void add_stream(const std::string& topic, Role role, Kind kind) {
-    Stream s{role, {}};
+    Stream s{role, topic, {}};
     s.events.kind = kind;
     streams_.emplace(topic, std::move(s));
   }
 
-  void read_sensor_size(const std::string& left, Kind kind) {
-    rosbag::View v(bag_, rosbag::TopicQuery(left));
-    for (const rosbag::MessageInstance& m : v) {
-      read_bytes(m, buf_);
+  /// The sensor size from the first left message (a second reader: playback has not started;
+  /// it reads the first chunk holding a left message). Drivers state the same size in every
+  /// message; 0 there means unknown.
+  void read_sensor_size(const std::vector<std::uint32_t>& left_conns, Kind kind) {
+    BagReader scan(path_);
+    scan.select(left_conns);
+    BagMessage m;
+    if (scan.next(m)) {
       if (kind == Kind::kEventArray) {
         EventArray tmp;
-        const auto a = rosmsg::decode_event_array(buf_, tmp);
+        const auto a = rosmsg::decode_event_array(m.data, tmp);
         info_.width = static_cast<int>(a.width);
         info_.height = static_cast<int>(a.height);
       } else {
-        const auto p = rosmsg::parse_event_packet(buf_);
+        const auto p = rosmsg::parse_event_packet(m.data);
         info_.width = static_cast<int>(p.width);
         info_.height = static_cast<int>(p.height);
       }
-      if (info_.width > 0) break;
     }
   }
 
   /// Reads and decodes one message; false at the end of the bag.
   bool read_more() override {
-    if (it_ == view_->end()) return false;
-    std::string topic;
+    BagMessage m;
+    if (!bag_.next(m)) return false;  // throws InputError naming the file and chunk
+    Stream& s = *by_conn_.at(m.conn);
     try {
-      const rosbag::MessageInstance& m = *it_;
-      topic = m.getTopic();
-      read_bytes(m, buf_);
-      dispatch(streams_.at(topic));
-      ++it_;
-    } catch (const InputError& e) {
-      throw InputError(fmt::format("{}: topic {}: {}", path_, topic, e.what()));
+      dispatch(s, m.data);
     } catch (const std::exception& e) {
-      throw InputError(fmt::format("{}: reading topic {}: {}", path_, topic, e.what()));
+      throw InputError(fmt::format("{}: topic {}: {}", path_, s.topic, e.what()));
     }
     return true;
   }
 
-  void dispatch(Stream& s) {
+  void dispatch(Stream& s, std::span<const std::uint8_t> bytes) {
     pk_->count_message();
     switch (s.role) {
       case kLeft:
@@ -288,7 +267,7 @@ class RosbagSource final : public PacketizedSource {
         scratch_.clear();
         std::uint32_t w = 0, h = 0;
         std::uint64_t oob = 0;
-        s.events.decode(buf_, scratch_, opt_.drop_out_of_bounds, w, h, oob);
+        s.events.decode(bytes, scratch_, opt_.drop_out_of_bounds, w, h, oob);
         pk_->count_out_of_bounds(oob);
         if (scratch_.empty()) pk_->count_empty_message();
         pk_->add_events(s.role == kLeft ? 0 : 1, scratch_);
@@ -296,24 +275,22 @@ class RosbagSource final : public PacketizedSource {
         break;
       }
       case kImu:
-        pk_->add_imu(rosmsg::decode_imu(buf_));
+        pk_->add_imu(rosmsg::decode_imu(bytes));
         break;
       case kGt:
-        pk_->add_pose(s.events.kind == Kind::kPoseStamped ? rosmsg::decode_pose_stamped(buf_)
+        pk_->add_pose(s.events.kind == Kind::kPoseStamped ? rosmsg::decode_pose_stamped(bytes)
                       : s.events.kind == Kind::kTransformStamped
-                          ? rosmsg::decode_transform_stamped(buf_)
-                          : rosmsg::decode_odometry(buf_));
+                          ? rosmsg::decode_transform_stamped(bytes)
+                          : rosmsg::decode_odometry(bytes));
         break;
     }
   }
 
   std::string path_;
   SourceOptions opt_;
-  rosbag::Bag bag_;
+  BagReader bag_;
   std::map<std::string, Stream> streams_;
-  std::unique_ptr<rosbag::View> view_;
-  rosbag::View::iterator it_;
-  std::vector<std::uint8_t> buf_;
+  std::map<std::uint32_t, Stream*> by_conn_;
   EventArray scratch_;
 };
 
@@ -324,8 +301,8 @@ std::unique_ptr<EventSource> open_rosbag(const std::string& path, const SourceOp
 }
 
 InputSummary inspect_rosbag(const std::string& path) {
-  rosbag::Bag bag;
-  open_bag(bag, path);
+  require_file(path);
+  BagReader bag(path);
   InputSummary sum;
   sum.path = path;
   sum.format = "rosbag";
@@ -334,10 +311,10 @@ InputSummary inspect_rosbag(const std::string& path) {
   std::vector<EventDecoder> decoders;
   std::vector<TimeNs> max_event_t;
   std::vector<std::set<std::string>> encodings;
-  std::string topic;
-  try {
-    for (const auto& [name, t] : list_topics(bag)) {
-      index[name] = sum.topics.size();
+  std::map<std::uint32_t, std::size_t> by_conn;
+  for (const auto& [name, t] : list_topics(bag)) {
+    for (std::uint32_t c : t.conns) by_conn[c] = sum.topics.size();
+    {
       TopicSummary ts;
       ts.name = name;
       ts.type = t.type;
@@ -351,25 +328,23 @@ InputSummary inspect_rosbag(const std::string& path) {
       max_event_t.push_back(std::numeric_limits<TimeNs>::min());
       encodings.emplace_back();
     }
-    rosbag::View view(bag);
-    if (view.size() > 0) {
-      sum.t_begin_ns = to_ns(view.getBeginTime());
-      sum.t_end_ns = to_ns(view.getEndTime());
-    }
-    std::vector<std::uint8_t> buf;
-    EventArray events;
-    for (const rosbag::MessageInstance& m : view) {
-      topic = m.getTopic();
-      const std::size_t i = index.at(topic);
-      TopicSummary& ts = sum.topics[i];
-      const TimeNs t = to_ns(m.getTime());
-      if (ts.messages == 0) ts.t_first_ns = t;
-      ts.t_last_ns = std::max(ts.t_last_ns, t);
-      ++ts.messages;
-      ++sum.messages;
-      const Kind kind = decoders[i].kind;
-      if (kind == Kind::kUnknown) continue;
-      read_bytes(m, buf);
+  }
+  sum.t_begin_ns = bag.begin_ns();
+  sum.t_end_ns = bag.end_ns();
+  EventArray events;
+  BagMessage m;
+  while (bag.next(m)) {  // throws InputError naming the file and chunk
+    const std::size_t i = by_conn.at(m.conn);
+    TopicSummary& ts = sum.topics[i];
+    const TimeNs t = m.t_ns;
+    ts.t_first_ns = ts.messages == 0 ? t : std::min(ts.t_first_ns, t);
+    ts.t_last_ns = std::max(ts.t_last_ns, t);
+    ++ts.messages;
+    ++sum.messages;
+    const Kind kind = decoders[i].kind;
+    if (kind == Kind::kUnknown) continue;
+    const std::span<const std::uint8_t> buf = m.data;
+    try {
       if (rosmsg::is_event_kind(kind)) {
         events.clear();
         std::uint32_t w = 0, h = 0;
@@ -401,11 +376,9 @@ InputSummary inspect_rosbag(const std::string& path) {
         if (ts.messages == 1) ts.t_event_first_ns = ts_ns;
         ts.t_event_last_ns = ts_ns;
       }
+    } catch (const std::exception& e) {
+      throw InputError(fmt::format("{}: topic {}: {}", path, ts.name, e.what()));
     }
-  } catch (const InputError& e) {
-    throw InputError(fmt::format("{}: topic {}: {}", path, topic, e.what()));
-  } catch (const std::exception& e) {
-    throw InputError(fmt::format("{}: reading topic {}: {}", path, topic, e.what()));
   }
   for (std::size_t i = 0; i < sum.topics.size(); ++i) {
     TopicSummary& ts = sum.topics[i];

@@ -2,6 +2,7 @@
 """Cross-checks AquaEV's bag writer against python3-rosbag (Debian).
 
 usage: rosbag_roundtrip.py SPEC OURS.bag THEIRS.bag DUMP
+       rosbag_roundtrip.py --write SPEC OUT.bag COMPRESSION CHUNK_THRESHOLD
 
 SPEC (written by tests/unit/io/test_bag_writer.cpp) lists messages, one per line:
   E topic stamp_ns width height n     then n lines "t_ns x y polarity"
@@ -11,6 +12,8 @@ The script (1) reads OURS.bag with python3-rosbag, deserialising every message w
 genpy generates from the bag's own connection headers, and writes what it read to DUMP in the SPEC
 format; (2) writes THEIRS.bag from SPEC with python3-rosbag and genpy classes generated from the
 standard message definitions below, so the C++ test can read both bags back and compare.
+With --write it only writes SPEC to OUT.bag, with COMPRESSION none | bz2 | lz4 and chunks of
+CHUNK_THRESHOLD bytes (messages in SPEC order: topic after topic, so chunks overlap in time).
 Exit code 3 means python3-rosbag/genpy are unavailable (the test skips).
 """
 import sys
@@ -99,12 +102,12 @@ def dump(bag_path, out_path):
                 raise SystemExit("message time differs from header stamp on %s" % topic)
 
 
-def write(spec, bag_path):
+def write(spec, bag_path, compression="none", chunk_threshold=768 * 1024):
     ev_cls = classes("dvs_msgs/EventArray")
     imu_cls = classes("sensor_msgs/Imu")["sensor_msgs/Imu"]
     pose_cls = classes("geometry_msgs/PoseStamped")["geometry_msgs/PoseStamped"]
     arr_cls, e_cls = ev_cls["dvs_msgs/EventArray"], ev_cls["dvs_msgs/Event"]
-    with rosbag.Bag(bag_path, "w") as bag:
+    with rosbag.Bag(bag_path, "w", compression=compression, chunk_threshold=chunk_threshold) as bag:
         for m in spec:
             if m[0] == "E":
                 _, topic, stamp, w, h, ev = m
@@ -134,6 +137,10 @@ def write(spec, bag_path):
 
 
 def main():
+    if sys.argv[1] == "--write":
+        spec_path, out, compression, threshold = sys.argv[2:6]
+        write(read_spec(spec_path), out, compression, int(threshold))
+        return
     spec_path, ours, theirs, dump_path = sys.argv[1:5]
     dump(ours, dump_path)
     write(read_spec(spec_path), theirs)

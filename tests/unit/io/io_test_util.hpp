@@ -2,8 +2,11 @@
 /// Helpers shared by the io tests: temporary folders, the real-data path.
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
+#include <vector>
 
 namespace aquaev::io::test {
 
@@ -28,6 +31,16 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+/// The bytes of a file.
+inline std::vector<char> slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+/// Writes the first n bytes of b to path.
+inline void spill(const std::string& path, const std::vector<char>& b, std::size_t n) {
+  std::ofstream(path, std::ios::binary).write(b.data(), static_cast<std::streamsize>(n));
+}
 
 /// ../shared/data/<rel> from the repository root (tests run there).
 inline std::string shared_data(const std::string& rel) {

@@ -43,13 +43,8 @@ std::uint64_t write_small(const std::string& path) {
   return n;
 }
 
-std::vector<char> slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
-void spill(const std::string& path, const std::vector<char>& b, std::size_t n) {
-  std::ofstream(path, std::ios::binary).write(b.data(), static_cast<std::streamsize>(n));
-}
+using test::slurp;
+using test::spill;
 
 /// Drains a source; returns the events delivered (or -1 on InputError).
 std::int64_t drain(const std::string& path, SourceStats* st = nullptr, SourceOptions opt = {}) {

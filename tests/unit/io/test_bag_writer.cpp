@@ -12,6 +12,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "aquaev/io/bag_reader.hpp"
 #include "aquaev/io/bag_writer.hpp"
 #include "aquaev/io/event_source.hpp"
 #include "aquaev/io/inspect.hpp"
@@ -184,6 +185,25 @@ int run(const std::string& cmd, std::string* output = nullptr) {
 #define SKIP_WITHOUT_ROSBAG() \
   if (!bag_support_available()) GTEST_SKIP() << "built without rosbag support"
 
+/// Skips unless /usr/bin/python3 exists and imports `modules` (a string literal).
+#define SKIP_WITHOUT_PYTHON(modules)                                                           \
+  if (!std::filesystem::exists("/usr/bin/python3")) GTEST_SKIP() << "/usr/bin/python3 absent"; \
+  if (std::string why; run("/usr/bin/python3 -c 'import " modules "'", &why) != 0)             \
+  GTEST_SKIP() << "/usr/bin/python3 cannot import " modules ": " << why
+
+/// The test content in a fresh folder, as spec.txt (for python) and as our bag ours.bag.
+struct Written {
+  test::TempDir dir;
+  Content c = make_content();
+  Written() {
+    std::ofstream(dir.file("spec.txt")) << spec_text(c);
+    write_ours(c, dir.file("ours.bag"));
+  }
+};
+
+const std::string kRoundtripScript =
+    std::string(AQUAEV_SOURCE_DIR) + "/tests/scripts/rosbag_roundtrip.py";
+
 TEST(BagWriter, ReadsBackEveryMessage) {
   SKIP_WITHOUT_ROSBAG();
   test::TempDir dir;
@@ -244,18 +264,12 @@ TEST(BagWriter, CannotCreateIsInputError) {
 
 TEST(BagWriter, PythonRosbagReadsOursAndWritesIdentical) {
   SKIP_WITHOUT_ROSBAG();
-  if (!std::filesystem::exists("/usr/bin/python3")) GTEST_SKIP() << "/usr/bin/python3 absent";
+  SKIP_WITHOUT_PYTHON("rosbag, genpy");
+  const Written w;
+  const auto& [dir, c] = w;
   std::string out;
-  if (run("/usr/bin/python3 -c 'import rosbag, genpy'", &out) != 0) {
-    GTEST_SKIP() << "python3-rosbag absent: " << out;
-  }
-  test::TempDir dir;
-  const Content c = make_content();
-  { std::ofstream(dir.file("spec.txt")) << spec_text(c); }
-  write_ours(c, dir.file("ours.bag"));
-  const std::string script = std::string(AQUAEV_SOURCE_DIR) + "/tests/scripts/rosbag_roundtrip.py";
   const int rc =
-      run(fmt::format("/usr/bin/python3 {} {} {} {} {}", script, dir.file("spec.txt"),
+      run(fmt::format("/usr/bin/python3 {} {} {} {} {}", kRoundtripScript, dir.file("spec.txt"),
                       dir.file("ours.bag"), dir.file("theirs.bag"), dir.file("dump.txt")),
           &out);
   ASSERT_EQ(rc, 0) << out;
@@ -297,6 +311,63 @@ TEST(BagWriter, PythonRosbagReadsOursAndWritesIdentical) {
     EXPECT_NE(out.find("dvs_msgs/EventArray"), std::string::npos) << out;
     EXPECT_NE(out.find("/davis_left/imu"), std::string::npos) << out;
     EXPECT_NE(out.find("messages:    390"), std::string::npos) << out;
+  }
+}
+
+/// python3-rosbag writes the content topic after topic (every event message, then every IMU
+/// sample, then the poses) in 4 kB chunks, uncompressed, bz2 and lz4: the chunks overlap in
+/// time, so the reader must merge them; every variant reads back to the packets of our bag.
+TEST(BagWriter, PythonCompressedTopicAfterTopicBagsReadIdentically) {
+  SKIP_WITHOUT_ROSBAG();
+  SKIP_WITHOUT_PYTHON("rosbag, genpy, roslz4");
+  const Written w;
+  const auto& dir = w.dir;
+  std::string out;
+  const auto ours = read_all(dir.file("ours.bag"));
+  ASSERT_GT(ours.size(), 10u);
+  for (const char* compression : {"none", "bz2", "lz4"}) {
+    const std::string bag = dir.file(fmt::format("{}.bag", compression));
+    ASSERT_EQ(run(fmt::format("/usr/bin/python3 {} --write {} {} {} 4096", kRoundtripScript,
+                              dir.file("spec.txt"), bag, compression),
+                  &out),
+              0)
+        << out;
+    BagReader reader(bag);
+    EXPECT_GT(reader.chunk_count(), 20u) << compression;
+    std::uint64_t n = 0, listed = 0;
+    TimeNs last = 0;
+    BagMessage m;
+    while (reader.next(m)) {
+      EXPECT_GE(m.t_ns, last) << compression << " message " << n;
+      last = m.t_ns;
+      ++n;
+    }
+    for (const auto& [id, conn] : reader.connections()) listed += conn.messages;
+    EXPECT_EQ(n, 390u) << compression;
+    EXPECT_EQ(listed, 390u) << compression;
+    EXPECT_GT(reader.max_open_chunks(), 2u) << compression << ": chunks should overlap";
+    const auto theirs = read_all(bag);
+    ASSERT_EQ(theirs.size(), ours.size()) << compression;
+    for (std::size_t i = 0; i < ours.size(); ++i)
+      EXPECT_TRUE(ours[i] == theirs[i]) << compression << " packet " << i;
+    // Flipped bytes inside compressed chunks: an InputError or fewer messages, never a crash.
+    const auto bytes = test::slurp(bag);
+    std::mt19937 rng(9);
+    for (int trial = 0; trial < 10; ++trial) {
+      auto b = bytes;
+      for (int k = 0; k < 3; ++k) {
+        const std::size_t at = 4200 + rng() % (b.size() / 2);
+        b[at] = static_cast<char>(b[at] ^ static_cast<char>(1 + rng() % 255));
+      }
+      test::spill(dir.file("bad.bag"), b, b.size());
+      try {
+        BagReader bad(dir.file("bad.bag"));
+        std::uint64_t k = 0;
+        while (bad.next(m)) ++k;
+        EXPECT_LE(k, 390u) << compression;
+      } catch (const InputError&) {
+      }
+    }
   }
 }
 

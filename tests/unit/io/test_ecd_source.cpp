@@ -98,6 +98,51 @@ TEST(EcdSource, MalformedLineNamesFileAndLine) {
   }
 }
 
+/// The first 33 bytes of a PNG: signature and IHDR (width, height, 8-bit grey).
+void write_png_header(const std::filesystem::path& file, std::uint32_t w, std::uint32_t h) {
+  std::ofstream f(file, std::ios::binary);
+  const unsigned char sig[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n', 0, 0, 0, 13};
+  f.write(reinterpret_cast<const char*>(sig), sizeof sig);
+  f << "IHDR";
+  for (std::uint32_t v : {w, h}) {
+    const char be[] = {static_cast<char>(v >> 24), static_cast<char>(v >> 16),
+                       static_cast<char>(v >> 8), static_cast<char>(v)};
+    f.write(be, 4);
+  }
+  const char rest[] = {8, 0, 0, 0, 0, 0, 0, 0, 0};  // depth, colour, methods, CRC (not checked)
+  f.write(rest, sizeof rest);
+}
+
+TEST(EcdSource, InfoHasTimeSpanAndSensorSizeFromFrames) {
+  test::TempDir dir;
+  write_events(dir.path() / "events.txt", 3000, 0);  // > 64 kB: the tail is read separately
+  { std::ofstream(dir.path() / "events.txt", std::ios::app) << "1468939993.400000000 300 5 1\n\n"; }
+  std::filesystem::create_directories(dir.path() / "images");
+  write_png_header(dir.path() / "images" / "frame_00000000.png", 240, 180);
+  {
+    std::ofstream(dir.path() / "images.txt") << "1468939993.000000000 images/frame_00000000.png\n";
+  }
+  auto src = open_event_source(dir.path().string(), SourceOptions{});
+  const SourceInfo info = src->info();
+  EXPECT_EQ(info.width, 240);
+  EXPECT_EQ(info.height, 180);
+  EXPECT_EQ(info.t_begin_ns, 1'468'939'993'000'000'001);
+  EXPECT_EQ(info.t_end_ns, 1'468'939'993'400'000'000);
+  EXPECT_NE(info.summary.find("240x180"), std::string::npos) << info.summary;
+  std::size_t n = 0;
+  while (auto p = src->next()) n += p->left.size();
+  EXPECT_EQ(n, 3000u);  // the event at x = 300 lies outside 240x180
+  EXPECT_EQ(src->stats().dropped_out_of_bounds, 1u);
+
+  // Without frame images the size is unknown, the span is still known.
+  std::filesystem::remove_all(dir.path() / "images");
+  std::filesystem::remove(dir.path() / "images.txt");
+  auto bare = open_event_source(dir.path().string(), SourceOptions{});
+  EXPECT_EQ(bare->info().width, 0);
+  EXPECT_EQ(bare->info().t_end_ns, 1'468'939'993'400'000'000);
+  EXPECT_NE(bare->info().summary.find("size unknown"), std::string::npos);
+}
+
 TEST(EventSourceFactory, SniffsAndRejects) {
   test::TempDir dir;
   EXPECT_THROW(detect_format(dir.path().string()), InputError);  // empty folder

@@ -3,9 +3,11 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <Eigen/Geometry>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include "aquaev/core/time.hpp"
 #include "aquaev/io/event_source.hpp"
 #include "aquaev/io/inspect.hpp"
 
@@ -65,6 +67,12 @@ TEST(Hdf5Source, DsecWithBlosc) {
   const TimeNs t0 = 1'600'000'000'000'000LL * 1000;  // t_offset [us] -> ns
   for (int i : {0, 1, 262'143, 262'144, kN - 1})
     EXPECT_EQ(ev[static_cast<std::size_t>(i)], expected(i, t0)) << i;
+  // info(): span of the events, sensor size from rectify_map.h5 beside the file
+  auto src = open_event_source(f, SourceOptions{});
+  EXPECT_EQ(src->info().t_begin_ns, expected(0, t0).t_ns);
+  EXPECT_EQ(src->info().t_end_ns, expected(kN - 1, t0).t_ns);
+  EXPECT_EQ(src->info().width, 640);
+  EXPECT_EQ(src->info().height, 480);
   const InputSummary s = inspect_input(f);
   ASSERT_EQ(s.topics.size(), 1u);
   EXPECT_EQ(s.topics[0].type, "dsec/events");
@@ -79,6 +87,11 @@ TEST(Hdf5Source, TumVie) {
   const EventArray ev = read_left(f);
   ASSERT_EQ(ev.size(), static_cast<std::size_t>(kN));
   EXPECT_EQ(ev.back(), expected(kN - 1, 0));
+  auto src = open_event_source(f, SourceOptions{});
+  EXPECT_EQ(src->info().t_begin_ns, expected(0, 0).t_ns);
+  EXPECT_EQ(src->info().t_end_ns, expected(kN - 1, 0).t_ns);
+  EXPECT_EQ(src->info().width, 0);  // TUM-VIE files do not state it
+  EXPECT_NE(src->info().summary.find("size unknown"), std::string::npos) << src->info().summary;
 }
 
 TEST(Hdf5Source, DsecStereoFromTwoFiles) {
@@ -112,6 +125,86 @@ TEST(Hdf5Source, MvsecStereo) {
   EXPECT_EQ(right.back().polarity, e.polarity);
   EXPECT_NEAR(static_cast<double>(right.back().t_ns - 1'500'000'000'000'000'000),
               static_cast<double>(e.t_ns), 1000.0);
+}
+
+/// MVSEC: IMU from davis/left/imu(_ts), ground truth from the sibling X_gt.hdf5 (pose by
+/// default, odometry on request), sensor size from davis/left/image_raw.
+TEST(Hdf5Source, MvsecImuGroundTruthAndInfo) {
+  test::TempDir dir;
+  const std::string f = dir.file("seq_data.hdf5");
+  MAKE_OR_SKIP("mvsec", f, false);
+  const int imu_n = (1000 + 37 * (kN - 1)) / 1000, pose_n = (1000 + 37 * (kN - 1)) / 10000;
+  const auto imu_t = [](int k) { return from_seconds(1.5e9 + 0.001 + 0.001 * k); };
+  const auto pose_t = [](int m) { return from_seconds(1.5e9 + 0.002 + 0.01 * m); };
+
+  auto drain = [](EventSource& src, std::vector<ImuSample>& imu, std::vector<PoseStamped>& gt) {
+    while (auto p = src.next()) {
+      for (const auto& s : p->imu) {
+        EXPECT_LE(s.t_ns, p->t_ref_ns);
+        imu.push_back(s);
+      }
+      gt.insert(gt.end(), p->ground_truth.begin(), p->ground_truth.end());
+    }
+  };
+  {
+    auto src = open_event_source(f, SourceOptions{});
+    const SourceInfo info = src->info();
+    EXPECT_TRUE(info.has_right);
+    EXPECT_TRUE(info.has_imu);
+    EXPECT_TRUE(info.has_ground_truth);
+    EXPECT_NE(info.gt_name.find("seq_gt.hdf5:davis/left/pose"), std::string::npos) << info.gt_name;
+    EXPECT_EQ(info.width, 346);
+    EXPECT_EQ(info.height, 260);
+    EXPECT_EQ(info.t_begin_ns, from_seconds(1.5e9 + 1000 * 1e-6));
+    EXPECT_EQ(info.t_end_ns, from_seconds(1.5e9 + (1000 + 37.0 * (kN - 1)) * 1e-6));
+    std::vector<ImuSample> imu;
+    std::vector<PoseStamped> gt;
+    drain(*src, imu, gt);
+    EXPECT_EQ(src->stats().imu_out_of_order, 0u);
+    ASSERT_EQ(imu.size(), static_cast<std::size_t>(imu_n));  // all lie before the last event
+    for (int k : {0, 500, imu_n - 1}) {
+      const ImuSample& s = imu[static_cast<std::size_t>(k)];
+      EXPECT_EQ(s.t_ns, imu_t(k));
+      EXPECT_DOUBLE_EQ(s.acc.x(), 0.001 * k);
+      EXPECT_DOUBLE_EQ(s.acc.z(), 9.81);
+      EXPECT_DOUBLE_EQ(s.gyro.z(), 0.01);
+      EXPECT_DOUBLE_EQ(s.gyro.x(), 0.0);
+    }
+    ASSERT_EQ(gt.size(), static_cast<std::size_t>(pose_n));
+    const PoseStamped& p = gt[100];
+    EXPECT_EQ(p.t_ns, pose_t(100));
+    EXPECT_NEAR((p.p_w_b - Eigen::Vector3d(1.0, 0, 0)).norm(), 0.0, 1e-12);
+    const Eigen::Quaterniond q(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()));
+    EXPECT_NEAR(p.q_w_b.angularDistance(q), 0.0, 1e-9);
+  }
+  {
+    SourceOptions o;
+    o.gt_topic = "davis/left/odometry";
+    auto src = open_event_source(f, o);
+    std::vector<ImuSample> imu;
+    std::vector<PoseStamped> gt;
+    drain(*src, imu, gt);
+    ASSERT_EQ(gt.size(), static_cast<std::size_t>(pose_n));
+    EXPECT_NEAR((gt[100].p_w_b - Eigen::Vector3d(0, 1.0, 0)).norm(), 0.0, 1e-12);
+  }
+  {
+    SourceOptions o;
+    o.gt_topic = "none";
+    o.imu_topic = "";
+    auto src = open_event_source(f, o);
+    EXPECT_FALSE(src->info().has_imu);
+    EXPECT_FALSE(src->info().has_ground_truth);
+    o.gt_topic = "davis/left/nothing";
+    EXPECT_THROW(open_event_source(f, o), InputError);
+  }
+  // inspect lists the IMU and both pose streams after the two cameras
+  const InputSummary sum = inspect_input(f);
+  ASSERT_EQ(sum.topics.size(), 5u);
+  EXPECT_EQ(sum.topics[2].type, "mvsec/imu");
+  EXPECT_EQ(sum.topics[2].messages, static_cast<std::uint64_t>(imu_n));
+  EXPECT_EQ(sum.topics[2].t_last_ns, imu_t(imu_n - 1));
+  EXPECT_EQ(sum.topics[3].type, "mvsec/pose");
+  EXPECT_EQ(sum.topics[4].messages, static_cast<std::uint64_t>(pose_n));
 }
 
 TEST(Hdf5Source, NotAnEventFileIsAnError) {

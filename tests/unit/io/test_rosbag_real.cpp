@@ -17,7 +17,6 @@ namespace {
 const std::string kBag = test::shared_data("event_camera_py/test_events_1.bag");
 
 #define SKIP_WITHOUT_BAG()                                                 \
-  if (!AQUAEV_HAVE_ROSBAG) GTEST_SKIP() << "built without rosbag support"; \
   if (!std::filesystem::exists(kBag)) GTEST_SKIP() << "real data absent: " << kBag
 
 TEST(RosbagReal, InspectFindsUpstreamCounts) {
