@@ -26,6 +26,8 @@ frontend:
     ransac: true
     ransac_threshold_px: 1.0
     ransac_confidence: 0.99
+    reference_span: 8
+    reference_max_shift_px: 1.5
     klt:
       win_size: 11
       max_level: 2
@@ -91,6 +93,8 @@ backend:
     repropagate_gyro_bias: 0.002
     repropagate_acc_bias: 0.05
     noise_scale: 1.0
+    acc_bias_prior_sigma: 0.2
+    gyro_bias_prior_sigma: 0.02
   solver:
     max_iterations: 8
     max_solve_time_s: 0.05
@@ -109,6 +113,9 @@ backend:
     keyframe_max_interval_s: 1.0
     outlier_px: 5.0
     gauge_weight: 1000.0
+    outlier_policy: observation
+    resolve_after_outliers: true
+    marginalized_landmarks: restart
   init:
     min_stereo_points: 20
     imu_alignment_frames: 8

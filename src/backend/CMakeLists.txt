@@ -7,5 +7,5 @@ aquaev_add_library(backend
     marginalization.cpp
     initialization.cpp
     estimator.cpp
-  DEPS aquaev::core Eigen3::Eigen Ceres::ceres ${OpenCV_LIBS}
+  DEPS aquaev::core Eigen3::Eigen Ceres::ceres fmt::fmt ${OpenCV_LIBS}
 )

@@ -6,6 +6,8 @@
 #include <functional>
 #include <set>
 
+#include <fmt/format.h>
+
 #include "aquaev/backend/initialization.hpp"
 #include "aquaev/backend/marginalization.hpp"
 #include "aquaev/backend/so3.hpp"
@@ -407,6 +409,7 @@ struct Estimator::VisualFactor {
   std::unique_ptr<ceres::CostFunction> cost;
   std::vector<double*> blocks;
   std::uint64_t landmark = 0;
+  std::uint64_t frame = 0;  ///< id of the frame whose observation this is
 };
 
 void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out) const {
@@ -426,19 +429,22 @@ void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out) cons
         out.push_back(
             {std::make_unique<StereoAnchorFactor>(l.bearing, *o.xn_right, rig_.T_cr_cl, wr),
              {&l.rho},
-             l.id});
+             l.id,
+             f->id});
       }
       continue;
     }
     out.push_back(
         {std::make_unique<ReprojectionFactor>(l.bearing, o.xn_left, rig_.T_b_cl, rig_.T_b_cl, w),
          {pa, pf, &l.rho},
-         l.id});
+         l.id,
+         f->id});
     if (o.xn_right) {
       out.push_back(
           {std::make_unique<ReprojectionFactor>(l.bearing, *o.xn_right, rig_.T_b_cl, T_b_cr, wr),
            {pa, pf, &l.rho},
-           l.id});
+           l.id,
+           f->id});
     }
   }
 }
@@ -456,17 +462,30 @@ std::unique_ptr<ceres::LossFunction> Estimator::make_loss() const {
   return nullptr;
 }
 
-std::unique_ptr<ceres::CostFunction> Estimator::make_gauge() const {
-  Eigen::Matrix<double, 6, 1> w;
-  w.setConstant(opt_.window.gauge_weight);
-  return std::make_unique<PosePriorFactor>(
-      gauge_pose_.head<3>(),
-      Eigen::Quaterniond(gauge_pose_(6), gauge_pose_(3), gauge_pose_(4), gauge_pose_(5)), w);
+std::vector<Estimator::GaugeFactor> Estimator::make_gauge(Frame& f) const {
+  std::vector<GaugeFactor> out;
+  const double w = opt_.window.gauge_weight;
+  const Eigen::Vector3d p0 = gauge_pose_.head<3>();
+  const Eigen::Quaterniond q0(gauge_pose_(6), gauge_pose_(3), gauge_pose_(4), gauge_pose_(5));
+  if (!imu_active_) {
+    out.push_back(
+        {std::make_unique<PosePriorFactor>(p0, q0, Eigen::Matrix<double, 6, 1>::Constant(w)),
+         {f.pose}});
+    return out;
+  }
+  out.push_back({std::make_unique<YawPositionPriorFactor>(p0, q0, w, w), {f.pose}});
+  if (opt_.imu.acc_bias_prior_sigma > 0.0 && opt_.imu.gyro_bias_prior_sigma > 0.0) {
+    out.push_back(
+        {std::make_unique<BiasPriorFactor>(gauge_ba_, gauge_bg_, opt_.imu.acc_bias_prior_sigma,
+                                           opt_.imu.gyro_bias_prior_sigma),
+         {f.sb}});
+  }
+  return out;
 }
 
 // ---- solve
 // ---------------------------------------------------------------------------------------
-void Estimator::solve(FrameResult& res, bool motion_only) {
+void Estimator::solve(FrameResult& res, bool motion_only, bool allow_resolve) {
   const auto t0 = std::chrono::steady_clock::now();
   ceres::Problem::Options po;
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
@@ -491,8 +510,10 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
     }
   }
   if (!motion_only && !prior_ && have_gauge_) {
-    owned.push_back(make_gauge());
-    problem.AddResidualBlock(owned.back().get(), nullptr, window_.front()->pose);
+    for (auto& g : make_gauge(*window_.front())) {
+      owned.push_back(std::move(g.cost));
+      problem.AddResidualBlock(owned.back().get(), nullptr, g.blocks);
+    }
   }
   if (prior_ && !motion_only) {
     bool ok = true;
@@ -557,17 +578,17 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
   ceres::Solve(so, &problem, &summary);
   res.solver_iterations += static_cast<int>(summary.iterations.size()) - 1;
 
-  // Reprojection statistics and outlier rejection (landmarks lose their depth; re-seeded later).
+  // Reprojection statistics and outlier rejection (docs/backend.md: outlier policy).
   double sum2 = 0.0;
   int n_in = 0, n_all = 0;
-  std::set<std::uint64_t> outliers;
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> outliers;  // (landmark, frame)
   for (auto& v : vis) {
     Eigen::Vector2d r;
     v.cost->Evaluate(v.blocks.data(), r.data(), nullptr);
     const double e = r.norm() * opt_.solver.pixel_sigma;
     ++n_all;
     if (!(e <= opt_.window.outlier_px)) {
-      outliers.insert(v.landmark);
+      outliers.emplace_back(v.landmark, v.frame);
       continue;
     }
     sum2 += e * e;
@@ -576,18 +597,55 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
   for (Landmark* l : lms) {
     const double z = 1.0 / l->rho;
     if (motion_only && !newest.obs.count(l->id)) continue;
-    if (outliers.count(l->id) || z < opt_.triangulation.z_min_m * 0.5 ||
-        z > opt_.triangulation.z_max_m * 2.0) {
+    if (z < opt_.triangulation.z_min_m * 0.5 || z > opt_.triangulation.z_max_m * 2.0) {
       l->has_depth = false;
       l->first_tried = true;
     }
   }
+  const int removed = remove_outliers(outliers, motion_only);
   res.reproj_rms_px = n_in > 0 ? std::sqrt(sum2 / n_in) : 0.0;
   outlier_ratio_ = n_all > 0 ? 1.0 - static_cast<double>(n_in) / n_all : 0.0;
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   res.solve_ms += ms;
   stats_.total_solve_ms += ms;
+  if (removed > 0 && allow_resolve && !motion_only && opt_.window.resolve_after_outliers) {
+    solve(res, motion_only, false);
+  }
+}
+
+int Estimator::remove_outliers(const std::vector<std::pair<std::uint64_t, std::uint64_t>>& outliers,
+                               bool motion_only) {
+  int removed = 0;
+  const std::uint64_t newest_id = window_.back()->id;
+  for (const auto& [lid, fid] : outliers) {
+    const auto lit = landmarks_.find(lid);
+    if (lit == landmarks_.end()) continue;
+    Landmark& l = lit->second;
+    if (opt_.window.outlier_policy == OutlierPolicy::kLandmark) {
+      if (l.has_depth) ++removed;
+      l.has_depth = false;
+      l.first_tried = true;
+      continue;
+    }
+    if (!l.has_depth) continue;  // already split or reset by an earlier residual
+    if (fid == newest_id || fid == l.anchor) {
+      // The newest end disagrees (or the anchor's own stereo match): split the track. Older
+      // observations go; latest-first re-seeds the depth from the newest stereo match
+      // (first-only mode never does: its landmark is lost, as in ESIO).
+      for (auto& f : window_) {
+        if (f->id != newest_id) f->obs.erase(lid);
+      }
+      l.has_depth = false;
+      l.first_tried = true;
+      ++removed;
+    } else if (!motion_only) {
+      for (auto& f : window_) {
+        if (f->id == fid && f->obs.erase(lid) > 0) ++removed;
+      }
+    }
+  }
+  return removed;
 }
 
 // ---- IMU alignment
@@ -632,6 +690,8 @@ bool Estimator::align_imu() {
     f.bg() = bg;
   }
   for (int i = 0; i < 7; ++i) gauge_pose_(i) = window_.front()->pose[i];
+  gauge_ba_ = start_ba_;
+  gauge_bg_ = bg;
   have_gauge_ = true;
   prior_.reset();
   imu_active_ = true;
@@ -650,7 +710,8 @@ std::string Estimator::check_failure(const FrameResult& res, const Frame& prev, 
   }
   if (res.reproj_rms_px > F.max_reproj_rms_px || outlier_ratio_ > F.max_outlier_ratio) {
     ++stats_.failures_reprojection;
-    return "reprojection error";
+    return fmt::format("reprojection error (rms {:.2f} px; outliers {:.0f} %)", res.reproj_rms_px,
+                       100.0 * outlier_ratio_);
   }
   const Eigen::Isometry3d Tp = prev.T_w_b(), Tc = cur.T_w_b();
   if ((Tc.translation() - Tp.translation()).norm() > F.max_jump_m ||
@@ -661,7 +722,8 @@ std::string Estimator::check_failure(const FrameResult& res, const Frame& prev, 
   if (imu_active_ && (cur.v().norm() > F.max_velocity_mps || cur.ba().norm() > F.max_acc_bias ||
                       cur.bg().norm() > F.max_gyro_bias || !cur.v().allFinite())) {
     ++stats_.failures_velocity_bias;
-    return "implausible velocity or bias";
+    return fmt::format("implausible velocity or bias (|v| {:.2f} m/s; |ba| {:.2f}; |bg| {:.3f})",
+                       cur.v().norm(), cur.ba().norm(), cur.bg().norm());
   }
   return {};
 }
@@ -700,8 +762,11 @@ void Estimator::marginalize_oldest() {
         if (b == old.sb) marg.insert(old.sb);
       }
     } else if (have_gauge_) {
-      owned.push_back(make_gauge());
-      m.add(owned.back().get(), nullptr, {old.pose});
+      for (auto& g : make_gauge(old)) {
+        owned.push_back(std::move(g.cost));
+        m.add(owned.back().get(), nullptr, g.blocks);
+        if (g.blocks.front() == old.sb) marg.insert(old.sb);
+      }
     }
     Frame& next = *window_[1];
     if (imu_active_ && next.pre && next.pre->dt() > 0.0) {
@@ -710,10 +775,12 @@ void Estimator::marginalize_oldest() {
       marg.insert(old.sb);
     }
     std::vector<VisualFactor> vis;
+    std::vector<std::uint64_t> marginalised_landmarks;
     for (auto& [id, l] : landmarks_) {
       if (l.anchor != old.id || !landmark_usable(l)) continue;
       visual_factors(l, vis);
       marg.insert(&l.rho);
+      marginalised_landmarks.push_back(id);
     }
     for (auto& v : vis) m.add(v.cost.get(), loss.get(), v.blocks);
     prior_ = m.marginalize(marg);
@@ -730,12 +797,31 @@ void Estimator::marginalize_oldest() {
       }
     }
     if (prior_) have_gauge_ = false;
+    if (prior_ && opt_.window.marginalized_landmarks == MarginalizedLandmarks::kRestart) {
+      // Their observations in the window are in the prior now: keep only the newest frame's, as
+      // the start of a new landmark (depth re-seeded from its stereo match), so no observation
+      // is counted twice.
+      const std::uint64_t newest_id = window_.back()->id;
+      for (const std::uint64_t id : marginalised_landmarks) {
+        Landmark& l = landmarks_.at(id);
+        for (auto& f : window_) {
+          if (f->id != newest_id) f->obs.erase(id);
+        }
+        archive_.push_back({id, landmark_world(l), l.total_obs});
+        l.has_depth = false;
+        l.first_tried = false;
+        l.total_obs = 1;
+        ++stats_.restarted_landmarks;
+      }
+    }
     ++stats_.marginalisations;
   } else {
     prior_.reset();
   }
   if (!prior_) {  // keep the gauge on the new oldest frame
     for (int i = 0; i < 7; ++i) gauge_pose_(i) = window_[1]->pose[i];
+    gauge_ba_ = window_[1]->ba();
+    gauge_bg_ = window_[1]->bg();
     have_gauge_ = true;
   }
   window_[1]->pre.reset();

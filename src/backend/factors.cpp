@@ -233,6 +233,51 @@ bool PosePriorFactor::Evaluate(double const* const* parameters, double* residual
   return true;
 }
 
+// ---- YawPositionPriorFactor / BiasPriorFactor
+// -----------------------------------------------------------------------
+YawPositionPriorFactor::YawPositionPriorFactor(const Eigen::Vector3d& p0,
+                                               const Eigen::Quaterniond& q0, double w_p,
+                                               double w_yaw)
+    : p0_(p0), R0_(q0.normalized().toRotationMatrix()), w_p_(w_p), w_yaw_(w_yaw) {}
+
+bool YawPositionPriorFactor::Evaluate(double const* const* parameters, double* residuals,
+                                      double** jacobians) const {
+  const PoseView P(parameters[0]);
+  const Mat3 R = P.q.normalized().toRotationMatrix();
+  const Vec3 e = so3::log(Mat3(R * R0_.transpose()));
+  Eigen::Map<Eigen::Matrix<double, 4, 1>> r(residuals);
+  r.head<3>() = w_p_ * (P.p - p0_);
+  r(3) = w_yaw_ * e.z();
+  if (jacobians && jacobians[0]) {
+    Eigen::Matrix<double, 4, 7> J = Eigen::Matrix<double, 4, 7>::Zero();
+    J.block<3, 3>(0, 0) = w_p_ * Mat3::Identity();
+    // Jl^-1(e) = Jr^-1(-e).
+    const Mat3 de = so3::right_jacobian_inv(-e) * R;
+    J.block<1, 3>(3, 3) = w_yaw_ * de.row(2);
+    RowMap<4, 7>{jacobians[0]} = J;
+  }
+  return true;
+}
+
+BiasPriorFactor::BiasPriorFactor(const Eigen::Vector3d& ba0, const Eigen::Vector3d& bg0,
+                                 double sigma_a, double sigma_g)
+    : ba0_(ba0), bg0_(bg0), wa_(1.0 / sigma_a), wg_(1.0 / sigma_g) {}
+
+bool BiasPriorFactor::Evaluate(double const* const* parameters, double* residuals,
+                               double** jacobians) const {
+  const Eigen::Map<const Eigen::Matrix<double, 9, 1>> sb(parameters[0]);
+  Eigen::Map<Eigen::Matrix<double, 6, 1>> r(residuals);
+  r.head<3>() = wa_ * (sb.segment<3>(3) - ba0_);
+  r.tail<3>() = wg_ * (sb.segment<3>(6) - bg0_);
+  if (jacobians && jacobians[0]) {
+    RowMap<6, 9> J{jacobians[0]};
+    J.setZero();
+    J.block<3, 3>(0, 3) = wa_ * Mat3::Identity();
+    J.block<3, 3>(3, 6) = wg_ * Mat3::Identity();
+  }
+  return true;
+}
+
 // ---- MarginalizationFactor
 // -----------------------------------------------------------------------
 int MarginalPrior::tangent_dim() const {

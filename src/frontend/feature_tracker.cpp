@@ -19,17 +19,23 @@ FeatureTracker::FeatureTracker(const TrackerOptions& options,
 void FeatureTracker::reset() {
   tracks_.clear();
   prev_pyramid_.clear();
+  history_.clear();
 }
 
 TrackerStats FeatureTracker::process(const cv::Mat& image, const Pyramid& pyramid) {
   TrackerStats stats;
   stats.previous = static_cast<int>(tracks_.size());
+  ++frame_;
   detail::Stopwatch sw;
   track_temporal(pyramid, stats);
   stats.klt_ms = sw.lap();
   thin_and_detect(image, stats);
   stats.detect_ms = sw.lap();
   prev_pyramid_ = pyramid;
+  if (opt_.reference_span > 1) {
+    history_.resize(static_cast<std::size_t>(opt_.reference_span));
+    history_[static_cast<std::size_t>(frame_ % opt_.reference_span)] = pyramid;
+  }
   return stats;
 }
 
@@ -54,6 +60,14 @@ void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats)
   cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, p0_back, st_bwd, err, win,
                            opt_.klt.max_level, crit, 0, opt_.klt.min_eig_threshold);
 
+  std::vector<unsigned char> ok(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const cv::Point2f e = p0_back[i] - p0[i];
+    ok[i] = st_fwd[i] != 0 && st_bwd[i] != 0 &&
+            static_cast<double>(e.dot(e)) <= opt_.eps_fb_px * opt_.eps_fb_px;
+  }
+  if (opt_.reference_span > 1) refine_against_references(pyramid, p1, ok, stats);
+
   std::vector<Track> kept;
   std::vector<Eigen::Vector2d> prev_xn;
   kept.reserve(n);
@@ -75,11 +89,58 @@ void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats)
     prev_xn.push_back(tracks_[i].xn);
     t.uv = p1[i];
     ++t.age;
+    if (opt_.reference_span > 1 && frame_ - t.ref_frame >= opt_.reference_span) {
+      t.ref_frame = frame_;
+      t.ref_uv = t.uv;
+    }
     kept.push_back(t);
   }
   tracks_ = std::move(kept);
   if (opt_.ransac) reject_ransac(prev_xn, stats);
   stats.tracked = static_cast<int>(tracks_.size());
+}
+
+void FeatureTracker::refine_against_references(const Pyramid& pyramid, std::vector<cv::Point2f>& p1,
+                                               const std::vector<unsigned char>& ok,
+                                               TrackerStats& stats) {
+  // Group the tracks by reference frame (older than the previous frame: the previous frame is
+  // the chain's own start, nothing to refine) and run one KLT per reference from the reference
+  // position, started at the chained estimate.
+  const auto span = static_cast<std::int64_t>(opt_.reference_span);
+  const cv::Size win(opt_.klt.win_size, opt_.klt.win_size);
+  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
+                              opt_.klt.max_iterations, opt_.klt.epsilon);
+  const double max_shift2 = opt_.reference_max_shift_px * opt_.reference_max_shift_px;
+  for (std::int64_t ref = frame_ - span + 1; ref < frame_ - 1; ++ref) {
+    if (ref < 0) continue;
+    const Pyramid& ref_pyr = history_[static_cast<std::size_t>(ref % span)];
+    if (ref_pyr.empty()) continue;
+    std::vector<std::size_t> idx;
+    std::vector<cv::Point2f> a, b;
+    for (std::size_t i = 0; i < tracks_.size(); ++i) {
+      if (ok[i] == 0 || tracks_[i].ref_frame != ref) continue;
+      idx.push_back(i);
+      a.push_back(tracks_[i].ref_uv);
+      b.push_back(p1[i]);
+    }
+    if (idx.empty()) continue;
+    std::vector<unsigned char> st;
+    std::vector<float> err;
+    cv::calcOpticalFlowPyrLK(ref_pyr, pyramid, a, b, st, err, win, 0, crit,
+                             cv::OPTFLOW_USE_INITIAL_FLOW, opt_.klt.min_eig_threshold);
+    for (std::size_t k = 0; k < idx.size(); ++k) {
+      const std::size_t i = idx[k];
+      const cv::Point2f d = b[k] - p1[i];
+      if (st[k] != 0 && static_cast<double>(d.dot(d)) <= max_shift2) {
+        p1[i] = b[k];
+        ++stats.refined;
+      } else {
+        // Keep the chained estimate; the reference restarts here (set by the caller's age test).
+        tracks_[i].ref_frame = frame_ - span;
+        ++stats.refine_rejected;
+      }
+    }
+  }
 }
 
 void FeatureTracker::reject_ransac(std::vector<Eigen::Vector2d>& prev_xn, TrackerStats& stats) {
@@ -152,6 +213,8 @@ void FeatureTracker::thin_and_detect(const cv::Mat& image, TrackerStats& stats) 
     if (!camera_->undistort(Eigen::Vector2d(c.x, c.y), t.xn)) continue;
     t.id = next_id_++;
     t.age = 0;
+    t.ref_frame = frame_;
+    t.ref_uv = c;
     tracks_.push_back(t);
     ++stats.detected;
   }

@@ -2,9 +2,10 @@
 /// without re-initialising, stay within a regression bound on the ATE, and give the same
 /// trajectory twice in serial mode.
 ///
-/// The ATE bounds below are regression guards set from the figures measured when the test was
-/// written (docs/results.md), NOT the 2 %-of-path target of issue #7, which is not met yet: the
-/// printed figures are the ones to compare against that target.
+/// With the IMU (the default mode for this input) the bound is issue #7's target, 2 % of the path
+/// (measured 1.47 %, docs/results.md). Without it the bound is a regression guard (measured
+/// 6.0 %): stereo-only accuracy on time-surface tracks is limited by track drift under moving
+/// caustics (docs/frontend.md), and does not meet the 2 % target.
 
 #include <cstdio>
 #include <vector>
@@ -80,9 +81,9 @@ sim::Simulator* SmokeData::sim_ = nullptr;
 std::vector<StereoEventPacket>* SmokeData::packets_ = nullptr;
 eval::Trajectory* SmokeData::gt_ = nullptr;
 
-/// Fraction of the path length the ATE rmse must stay under (regression guards, see above).
-constexpr double kImuAteBound = 0.05;
-constexpr double kStereoOnlyAteBound = 0.15;
+/// Fraction of the path length the ATE rmse must stay under (see above).
+constexpr double kImuAteBound = 0.02;
+constexpr double kStereoOnlyAteBound = 0.10;
 
 TEST_F(SmokeData, StereoInertialTracksToTheEnd) {
   const RunResult r = run(pipeline::Config{});

@@ -63,7 +63,8 @@ struct EstimatorStats {
   int frames = 0;
   int keyframes = 0;
   int marginalisations = 0;
-  int dropped_frames = 0;  ///< non-keyframes removed from the window
+  int dropped_frames = 0;       ///< non-keyframes removed from the window
+  int restarted_landmarks = 0;  ///< landmarks restarted after their anchor was marginalised
   int reinitialisations = 0;
   int failures_few_tracks = 0;
   int failures_reprojection = 0;
@@ -119,13 +120,25 @@ class Estimator {
   int seed_depths();
   void repropagate_if_needed();
   /// Full window solve, or (motion_only) the newest frame's state against fixed landmarks.
-  void solve(FrameResult& res, bool motion_only);
+  void solve(FrameResult& res, bool motion_only, bool allow_resolve = true);
+  /// Applies window.outlier_policy to the residuals above window.outlier_px; returns how many
+  /// observations or depths were removed.
+  int remove_outliers(const std::vector<std::pair<std::uint64_t, std::uint64_t>>& outliers,
+                      bool motion_only);
   bool align_imu();
   std::string check_failure(const FrameResult& res, const Frame& prev, const Frame& cur);
   struct VisualFactor;
   void visual_factors(Landmark& l, std::vector<VisualFactor>& out) const;
   [[nodiscard]] std::unique_ptr<ceres::LossFunction> make_loss() const;
-  [[nodiscard]] std::unique_ptr<ceres::CostFunction> make_gauge() const;
+  /// One gauge factor and the parameter blocks it touches.
+  struct GaugeFactor {
+    std::unique_ptr<ceres::CostFunction> cost;
+    std::vector<double*> blocks;
+  };
+  /// The gauge on frame f (the oldest window frame until a marginalisation prior exists): stereo
+  /// only, its whole pose; with the IMU active, its position and yaw (roll and pitch follow
+  /// gravity) and the bias prior.
+  [[nodiscard]] std::vector<GaugeFactor> make_gauge(Frame& f) const;
   void remove_unobserved();
   void marginalize_oldest();
   void drop_frame(std::size_t index);
@@ -147,6 +160,7 @@ class Estimator {
   std::shared_ptr<MarginalPrior> prior_;
   bool have_gauge_ = false;
   Eigen::Matrix<double, 7, 1> gauge_pose_;
+  Eigen::Vector3d gauge_ba_ = Eigen::Vector3d::Zero(), gauge_bg_ = Eigen::Vector3d::Zero();
   std::vector<ImuSample> imu_;  ///< samples from just before the newest frame on
   Eigen::Isometry3d start_pose_ = Eigen::Isometry3d::Identity();  ///< pose of the next init
   Eigen::Vector3d start_ba_ = Eigen::Vector3d::Zero(), start_bg_ = Eigen::Vector3d::Zero();

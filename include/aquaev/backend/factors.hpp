@@ -101,6 +101,36 @@ class PosePriorFactor final : public ceres::SizedCostFunction<6, 7> {
   Eigen::Matrix<double, 6, 1> w_;
 };
 
+/// Gauge of the visual-inertial window: position and world yaw of one pose, roll and pitch left to
+/// gravity. r = [W_p (p - p0); w_yaw * e_z], e = Log(R R0^T) (world-frame rotation error);
+/// d e / d theta = Jl^-1(e) R for R <- R Exp(theta).
+class YawPositionPriorFactor final : public ceres::SizedCostFunction<4, 7> {
+ public:
+  YawPositionPriorFactor(const Eigen::Vector3d& p0, const Eigen::Quaterniond& q0, double w_p,
+                         double w_yaw);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d p0_;
+  Eigen::Matrix3d R0_;
+  double w_p_, w_yaw_;
+};
+
+/// Prior on the IMU biases of one speed-bias block [v, b_a, b_g]:
+/// r = [(b_a - b_a0) / sigma_a; (b_g - b_g0) / sigma_g].
+class BiasPriorFactor final : public ceres::SizedCostFunction<6, 9> {
+ public:
+  BiasPriorFactor(const Eigen::Vector3d& ba0, const Eigen::Vector3d& bg0, double sigma_a,
+                  double sigma_g);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  Eigen::Vector3d ba0_, bg0_;
+  double wa_, wg_;
+};
+
 /// Linearised prior left by marginalisation: residual r0 + J * (x [-] x0) over kept blocks.
 struct MarginalPrior {
   std::vector<double*> blocks;      ///< kept parameter blocks (addresses in the window)

@@ -39,6 +39,11 @@ struct ImuOptions {
   double repropagate_gyro_bias = 2e-3;  ///< re-integrate when bg moved more than this [rad/s]
   double repropagate_acc_bias = 5e-2;   ///< re-integrate when ba moved more than this [m/s^2]
   double noise_scale = 1.0;             ///< multiplies the rig's noise densities
+  /// Prior on the biases at the IMU alignment (held in the gauge, then in the marginalisation
+  /// prior) [m/s^2], [rad/s]; 0 = none. Without it a gravity direction error of the short
+  /// alignment window is absorbed by b_a (docs/backend.md).
+  double acc_bias_prior_sigma = 0.2;
+  double gyro_bias_prior_sigma = 0.02;
 
   template <class V>
   void visit(V& v) {
@@ -46,6 +51,8 @@ struct ImuOptions {
     v("repropagate_gyro_bias", repropagate_gyro_bias, params::positive());
     v("repropagate_acc_bias", repropagate_acc_bias, params::positive());
     v("noise_scale", noise_scale, params::positive());
+    v("acc_bias_prior_sigma", acc_bias_prior_sigma, params::non_negative());
+    v("gyro_bias_prior_sigma", gyro_bias_prior_sigma, params::non_negative());
   }
   friend bool operator==(const ImuOptions&, const ImuOptions&) = default;
 };
@@ -79,6 +86,13 @@ struct SolverOptions {
   friend bool operator==(const SolverOptions&, const SolverOptions&) = default;
 };
 
+/// What happens to the landmarks anchored in a marginalised keyframe
+/// (WindowOptions::marginalized_landmarks).
+enum class MarginalizedLandmarks { kRestart, kReanchor };
+
+/// What a post-solve outlier removes (WindowOptions::outlier_policy).
+enum class OutlierPolicy { kObservation, kLandmark };
+
 /// Sliding window and keyframe policy.
 struct WindowOptions {
   int size = 10;                       ///< keyframes kept in the window
@@ -90,6 +104,21 @@ struct WindowOptions {
   double keyframe_max_interval_s = 1.0;  ///< a keyframe at least this often [s]
   double outlier_px = 5.0;    ///< after a solve, a landmark with a larger error loses its depth
   double gauge_weight = 1e3;  ///< sqrt information of the first pose's prior [1/m, 1/rad]
+  /// What a residual above outlier_px removes. kObservation (default): only that observation;
+  /// when it is the newest frame's, the landmark is split (older observations dropped, depth
+  /// re-seeded from the newest stereo match): feature tracks on time surfaces drift slowly, so
+  /// the old end of a long track is the wrong one (docs/backend.md). kLandmark: the landmark loses
+  /// its depth and keeps its observations (the behaviour before).
+  OutlierPolicy outlier_policy = OutlierPolicy::kObservation;
+  /// After outliers were removed from a full solve, solve once more (the failure check then sees
+  /// the cleaned window).
+  bool resolve_after_outliers = true;
+  /// Landmarks anchored in a marginalised keyframe: kRestart (default) keeps only their newest
+  /// observation and re-seeds them as new landmarks, since all their window observations went
+  /// into the prior; kReanchor re-expresses them in the nearest remaining frame (VINS-style; it
+  /// counts those observations twice: 3.4x the ATE on ideal stereo-only tracks,
+  /// docs/backend.md).
+  MarginalizedLandmarks marginalized_landmarks = MarginalizedLandmarks::kRestart;
 
   template <class V>
   void visit(V& v) {
@@ -102,6 +131,13 @@ struct WindowOptions {
     v("keyframe_max_interval_s", keyframe_max_interval_s, params::positive());
     v("outlier_px", outlier_px, params::positive());
     v("gauge_weight", gauge_weight, params::positive());
+    params::choice(
+        v, "outlier_policy", outlier_policy,
+        {{"observation", OutlierPolicy::kObservation}, {"landmark", OutlierPolicy::kLandmark}});
+    v("resolve_after_outliers", resolve_after_outliers);
+    params::choice(v, "marginalized_landmarks", marginalized_landmarks,
+                   {{"restart", MarginalizedLandmarks::kRestart},
+                    {"reanchor", MarginalizedLandmarks::kReanchor}});
   }
   friend bool operator==(const WindowOptions&, const WindowOptions&) = default;
 };

@@ -19,7 +19,9 @@ struct Track {
   std::uint64_t id = 0;                          ///< unique per tracker instance, increasing
   cv::Point2f uv;                                ///< distorted pixel on the left time surface
   Eigen::Vector2d xn = Eigen::Vector2d::Zero();  ///< undistorted normalized coordinates
-  int age = 0;  ///< frames tracked so far (0 = detected in this frame)
+  int age = 0;                 ///< frames tracked so far (0 = detected in this frame)
+  std::int64_t ref_frame = 0;  ///< frame number of the drift-control reference
+  cv::Point2f ref_uv;          ///< position in the reference frame
 };
 
 /// Counts and timings of one FeatureTracker::process call.
@@ -30,6 +32,8 @@ struct TrackerStats {
   int fb_rejected = 0;      ///< forward-backward error above eps_fb_px
   int ransac_rejected = 0;  ///< outliers of the fundamental-matrix RANSAC
   int thinned = 0;          ///< dropped for being too close to an older track
+  int refined = 0;          ///< positions refined against their reference frame
+  int refine_rejected = 0;  ///< refinements that failed or moved too far (reference restarted)
   int detected = 0;         ///< new features
   double klt_ms = 0, ransac_ms = 0, detect_ms = 0;
 };
@@ -52,12 +56,16 @@ class FeatureTracker {
 
  private:
   void track_temporal(const Pyramid& pyramid, TrackerStats& stats);
+  void refine_against_references(const Pyramid& pyramid, std::vector<cv::Point2f>& p1,
+                                 const std::vector<unsigned char>& ok, TrackerStats& stats);
   void reject_ransac(std::vector<Eigen::Vector2d>& prev_xn, TrackerStats& stats);
   void thin_and_detect(const cv::Mat& image, TrackerStats& stats);
 
   TrackerOptions opt_;
   std::shared_ptr<const CameraModel> camera_;
   Pyramid prev_pyramid_;
+  std::vector<Pyramid> history_;  ///< pyramids of the last reference_span frames (ring)
+  std::int64_t frame_ = -1;       ///< number of the frame being processed
   std::vector<Track> tracks_;
   std::uint64_t next_id_ = 0;
   cv::Mat mask_;

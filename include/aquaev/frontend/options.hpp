@@ -37,6 +37,16 @@ struct TrackerOptions {
   bool ransac = true;                ///< fundamental-matrix RANSAC on undistorted pixels
   double ransac_threshold_px = 1.0;  ///< RANSAC inlier distance [undistorted px]
   double ransac_confidence = 0.99;
+  /// Drift control: each track keeps a reference frame and position, and its frame-to-frame KLT
+  /// result is refined by a KLT from that reference (started at the chained estimate); the
+  /// reference moves to the current frame every `reference_span` frames. Frame-to-frame KLT on
+  /// time surfaces under-estimates sub-pixel motion (about 13 % at 0.5 px/frame on uwe-sim
+  /// smoke, docs/frontend.md), so chained tracks drift; this bounds the chain to one hop per
+  /// span. 0 or 1: plain frame-to-frame tracking.
+  int reference_span = 8;
+  /// A refinement that moves the chained estimate by more than this is rejected [px] (the
+  /// chained position is kept and the reference restarts there).
+  double reference_max_shift_px = 1.5;
   KltOptions klt;
 
   template <class V>
@@ -50,6 +60,8 @@ struct TrackerOptions {
     v("ransac", ransac);
     v("ransac_threshold_px", ransac_threshold_px, params::positive());
     v("ransac_confidence", ransac_confidence, params::open(0.0, 1.0));
+    v("reference_span", reference_span, params::in(0, 64));
+    v("reference_max_shift_px", reference_max_shift_px, params::positive());
     v.section("klt", klt);
   }
   friend bool operator==(const TrackerOptions&, const TrackerOptions&) = default;

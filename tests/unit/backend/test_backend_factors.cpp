@@ -158,6 +158,41 @@ TEST(test_backend_factors, PosePriorJacobianMatchesNumerical) {
   check_jacobians(f, {pose({0.2, 0.1, 0.4}, rot(0.3, 0.1, 0.2))}, 1e-5);
 }
 
+TEST(test_backend_factors, YawPositionPriorJacobianMatchesNumerical) {
+  YawPositionPriorFactor f({0.1, 0.2, 0.3}, rot(0.1, 0.2, 0.3), 30.0, 70.0);
+  check_jacobians(f, {pose({0.2, 0.1, 0.4}, rot(0.3, 0.1, 0.2))}, 1e-5);
+  check_jacobians(f, {pose({0.1, 0.2, 0.3}, rot(0.1, 0.2, 0.3))}, 1e-5);  // at the prior
+}
+
+TEST(test_backend_factors, YawPositionPriorIgnoresRollAndPitch) {
+  const Eigen::Quaterniond q0 = rot(0.0, 0.0, 0.4);
+  YawPositionPriorFactor f({0, 0, 0}, q0, 1.0, 1.0);
+  auto residual = [&](const Eigen::Quaterniond& q) {
+    std::vector<double> x = pose({0, 0, 0}, q);
+    const double* blocks[] = {x.data()};
+    Eigen::Vector4d r;
+    f.Evaluate(blocks, r.data(), nullptr);
+    return r;
+  };
+  // A small rotation about the world x axis (roll-like) leaves the yaw residual near zero; one
+  // about world z gives its angle.
+  const Eigen::Quaterniond roll(Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitX()));
+  const Eigen::Quaterniond yaw(Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitZ()));
+  EXPECT_NEAR(residual(roll * q0)(3), 0.0, 1e-9);
+  EXPECT_NEAR(residual(yaw * q0)(3), 0.01, 1e-9);
+}
+
+TEST(test_backend_factors, BiasPriorJacobianMatchesNumerical) {
+  BiasPriorFactor f({0.1, -0.2, 0.05}, {0.01, 0.0, -0.02}, 0.2, 0.02);
+  std::vector<double> sb = {0.3, 0.1, -0.1, 0.2, -0.1, 0.0, 0.02, 0.01, -0.01};
+  check_jacobians(f, {sb}, 1e-6);
+  const double* blocks[] = {sb.data()};
+  Eigen::Matrix<double, 6, 1> r;
+  f.Evaluate(blocks, r.data(), nullptr);
+  EXPECT_NEAR(r(0), (0.2 - 0.1) / 0.2, 1e-12);
+  EXPECT_NEAR(r(5), (-0.01 + 0.02) / 0.02, 1e-12);
+}
+
 TEST(test_backend_factors, MarginalizationPriorEqualsSchurComplementAndJacobianChecks) {
   const StereoRig rig = test::make_rig();
   // Three poses, one landmark, a pose prior on pose 0; marginalise pose 0 and the landmark.
