@@ -29,7 +29,7 @@ void run(const RunArgs& a) {
   if (a.no_imu) config.backend.use_imu = false;
   if (a.serial) config.pipeline.serial = true;
 
-  const StereoRig rig = io::load_kalibr(a.calib);
+  const StereoRig rig = io::load_kalibr(a.calib, "", config.calibration);
   auto source = io::open_event_source(a.input, config.input);
   const auto info = source->info();
   if (config.backend.use_imu && !info.has_imu) {

@@ -59,7 +59,7 @@ void run_tracks(const TracksArgs& a) {
   if (!a.config.empty()) io::load_yaml_file(a.config, cfg);
   if (a.depth_m >= 0.0) cfg.frontend.stereo.initial_depth_m = a.depth_m;
   if (!(a.tau_ms > 0.0)) throw InputError("tracks: --tau-ms must be positive");
-  const StereoRig rig = io::load_kalibr(a.calib);
+  const StereoRig rig = io::load_kalibr(a.calib, "", cfg.calibration);
   if (!rig.right) throw InputError("tracks: " + a.calib + " has no second camera");
   auto source = io::open_event_source(a.input, cfg.input);
   const io::SourceInfo info = source->info();

@@ -138,3 +138,7 @@ pipeline:
   min_events_per_frame: 200
   adaptive_tau: true
   metric_every_frame: true
+calibration:
+  orthonormality: 1e-05
+  stereo_rotation_rad: 0.001
+  stereo_translation_m: 0.001

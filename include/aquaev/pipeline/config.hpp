@@ -5,6 +5,7 @@
 #include "aquaev/backend/options.hpp"
 #include "aquaev/frontend/options.hpp"
 #include "aquaev/io/event_source.hpp"
+#include "aquaev/io/kalibr.hpp"
 #include "aquaev/pipeline/options.hpp"
 #include "aquaev/representation/options.hpp"
 
@@ -17,6 +18,7 @@ struct Config {
   representation::RepresentationOptions representation;  ///< time surface, M(tau), tau control
   backend::BackendOptions backend;  ///< estimator: triangulation, window, IMU (backend/options.hpp)
   PipelineOptions pipeline;         ///< serial mode, frame gating, fixed or adaptive tau
+  io::KalibrTolerances calibration;  ///< checks applied when the calibration is loaded
   template <class V>
   void visit(V& v) {
     v.section("input", input);
@@ -24,6 +26,7 @@ struct Config {
     v.section("representation", representation);
     v.section("backend", backend);
     v.section("pipeline", pipeline);
+    v.section("calibration", calibration);
   }
   friend bool operator==(const Config&, const Config&) = default;
 };
