@@ -20,3 +20,9 @@ target_sources(aquaev PRIVATE cmd_tau_curve.cpp cmd_bench.cpp cmd_bench_represen
 target_link_libraries(aquaev PRIVATE aquaev::representation aquaev::viz)
 target_sources(aquaev PRIVATE cmd_bench_frontend.cpp)  # bench frontend
 target_link_libraries(aquaev PRIVATE aquaev::frontend_synthetic)
+if(AQUAEV_BUILD_TESTS)
+  enable_testing()  # so that ctest finds apps/suite's test_bench_suite
+endif()
+add_subdirectory(suite)  # bench suite: Table I / IV, figures, report.html
+target_sources(aquaev PRIVATE cmd_bench_suite.cpp)
+target_link_libraries(aquaev PRIVATE aquaev_bench_suite)

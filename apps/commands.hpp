@@ -17,5 +17,6 @@ void add_tau_curve_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_bench_representation(CLI::App& bench);
 void add_bench_frontend(CLI::App& bench);
+void add_bench_suite(CLI::App& bench);
 
 }  // namespace aquaev::app

@@ -31,6 +31,8 @@ int right_height(const StereoRig& rig) { return rig.right ? rig.right->height() 
 }  // namespace
 
 Config effective_config(Config config) {
+  // Options that are valid one by one but contradict each other fail here, before any data.
+  representation::validate(config.representation);
   if (config.pipeline.serial) {
     config.representation.tau.online.threaded = false;
     config.backend.solver.max_solve_time_s = std::numeric_limits<double>::max() / 4;
@@ -85,7 +87,10 @@ void Odometry::integrate_events(const StereoEventPacket& packet, FrameOutput& ou
 bool Odometry::choose_tau(TimeNs t_ref_ns, FrameOutput& out) {
   // Stage 1 runs inside on_packet once the surface is populated (tracking waits for it); stage 2
   // hands rounds to the worker and never blocks here in threaded mode.
+  const auto t0 = std::chrono::steady_clock::now();
   const auto outcome = tau_->on_packet(ts_left_, t_ref_ns);
+  if (outcome == representation::PacketOutcome::kBayesOptDone) out.bo_ms = elapsed_ms(t0);
+  if (outcome == representation::PacketOutcome::kApplied) out.search_ms = elapsed_ms(t0);
   out.tau_ms = tau_->tau_ms();
   const bool waiting = outcome == representation::PacketOutcome::kWaiting;
   out.tau_stage = waiting ? "waiting" : stage_name(tau_->stage());
@@ -96,7 +101,9 @@ void Odometry::render_time_surfaces(TimeNs t_ref_ns, double tau_ms, FrameOutput&
   const auto start = std::chrono::steady_clock::now();
   ts_left_.render(t_ref_ns, tau_ms, ts_img_left_);
   if (rig_.right) ts_right_.render(t_ref_ns, tau_ms, ts_img_right_);
+  const auto t_metric = std::chrono::steady_clock::now();
   if (config_.pipeline.metric_every_frame) out.metric = metric_.evaluate(ts_img_left_).m;
+  if (config_.pipeline.metric_every_frame) out.metric_ms = elapsed_ms(t_metric);
   out.ts_ms = elapsed_ms(start);
 }
 
@@ -105,6 +112,7 @@ void Odometry::track(TimeNs t_ref_ns, FrameOutput& out) {
   tracks_ = frontend_.process(t_ref_ns, ts_img_left_, rig_.right ? ts_img_right_ : cv::Mat());
   out.features = static_cast<int>(tracks_.features.size());
   out.stereo_matches = tracks_.stereo_count();
+  out.prior_ms = frontend_.stats().stereo.prior_ms;
   out.frontend_ms = elapsed_ms(start);
 }
 

@@ -30,6 +30,11 @@ struct FrameOutput {
   int features = 0, stereo_matches = 0;
   backend::FrameResult backend;
   double ts_ms = 0.0, frontend_ms = 0.0, backend_ms = 0.0, total_ms = 0.0;
+  /// Per-module timings for Table IV [ms]; 0 when the module did not run on this frame:
+  /// metric_ms one M(tau) of the left surface, bo_ms stage 1 (the frame it ran), search_ms the
+  /// tau controller's call (an online round only when run inline, i.e. serial mode), prior_ms
+  /// the adaptive disparity prior.
+  double metric_ms = 0.0, bo_ms = 0.0, search_ms = 0.0, prior_ms = 0.0;
 };
 
 /// Stereo event odometry: feed packets in time order, read poses out.

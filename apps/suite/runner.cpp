@@ -1,0 +1,78 @@
+#include "suite/runner.hpp"
+
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <map>
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "aquaev/core/error.hpp"
+
+namespace aquaev::suite {
+
+namespace {
+
+struct Running {
+  std::size_t index = 0;
+  std::chrono::steady_clock::time_point start;
+};
+
+pid_t spawn(const Job& job) {
+  std::vector<char*> argv;
+  argv.reserve(job.argv.size() + 1);
+  for (const auto& a : job.argv) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const std::string log = job.log.string();
+  const pid_t pid = fork();
+  if (pid < 0) throw InputError(fmt::format("fork failed: {}", std::strerror(errno)));
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, STDOUT_FILENO);
+      ::dup2(fd, STDERR_FILENO);
+      ::close(fd);
+    }
+    ::execv(argv[0], argv.data());
+    std::fprintf(stderr, "exec %s failed: %s\n", argv[0], std::strerror(errno));
+    ::_exit(127);
+  }
+  return pid;
+}
+
+}  // namespace
+
+void run_jobs(std::vector<Job> list, int jobs) {
+  jobs = std::max(1, jobs);
+  std::map<pid_t, Running> running;
+  std::size_t next = 0;
+  while (next < list.size() || !running.empty()) {
+    while (next < list.size() && static_cast<int>(running.size()) < jobs) {
+      const pid_t pid = spawn(list[next]);
+      running[pid] = Running{next, std::chrono::steady_clock::now()};
+      ++next;
+    }
+    int status = 0;
+    const pid_t pid = ::waitpid(-1, &status, 0);
+    if (pid < 0) {
+      if (errno == EINTR) continue;
+      throw InputError(fmt::format("waitpid failed: {}", std::strerror(errno)));
+    }
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;  // not one of ours
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - it->second.start).count();
+    const int code = WIFEXITED(status)     ? WEXITSTATUS(status)
+                     : WIFSIGNALED(status) ? -WTERMSIG(status)
+                                           : -1;
+    const Job& job = list[it->second.index];
+    running.erase(it);
+    if (job.on_exit) job.on_exit(code, wall);
+  }
+}
+
+}  // namespace aquaev::suite
