@@ -73,6 +73,7 @@ representation:
       signal_variance: 1.0
       noise_sigma: 0.05
       min_fired_fraction: 0.02
+      min_history_ms: 200.0
     online:
       every_k_packets: 10
       ratio: 1.25
@@ -118,7 +119,7 @@ backend:
     marginalized_landmarks: restart
   init:
     min_stereo_points: 20
-    imu_alignment_frames: 8
+    imu_alignment_frames: 5
     pnp_min_inliers: 12
     pnp_reproj_px: 3.0
     pnp_iterations: 100

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "aquaev/core/error.hpp"
+#include "aquaev/core/time.hpp"
 
 namespace aquaev::representation {
 
@@ -105,6 +106,9 @@ void TauController::apply(const SearchRound& round) {
 PacketOutcome TauController::on_packet(const TimeSurface& ts, TimeNs t_ref_ns) {
   switch (stage_) {
     case TauStage::kBayesOpt: {
+      if (first_packet_ns_ < 0) first_packet_ns_ = t_ref_ns;
+      if (to_seconds(t_ref_ns - first_packet_ns_) * 1e3 < options_.bayes_opt.min_history_ms)
+        return PacketOutcome::kWaiting;
       const double fired = static_cast<double>(ts.fired_pixels()) /
                            (static_cast<double>(ts.width()) * static_cast<double>(ts.height()));
       if (fired < options_.bayes_opt.min_fired_fraction) return PacketOutcome::kWaiting;

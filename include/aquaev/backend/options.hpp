@@ -145,7 +145,7 @@ struct WindowOptions {
 /// (Re-)initialisation: stereo map + PnP, and with an IMU a visual-inertial alignment.
 struct InitOptions {
   int min_stereo_points = 20;      ///< triangulated stereo points needed in the first frame
-  int imu_alignment_frames = 8;    ///< frames of visual tracking before the IMU alignment
+  int imu_alignment_frames = 5;    ///< window frames of visual tracking before the IMU alignment
   int pnp_min_inliers = 12;        ///< PnP RANSAC inliers that accept a pose
   double pnp_reproj_px = 3.0;      ///< PnP RANSAC inlier threshold [px]
   int pnp_iterations = 100;        ///< PnP RANSAC iterations

@@ -79,6 +79,10 @@ struct BayesOptOptions {
   double signal_variance = 1.0;      ///< RBF amplitude (y is standardised, so 1)
   double noise_sigma = 0.05;         ///< observation noise sigma_eps (standardised y units, Eq. 9)
   double min_fired_fraction = 0.02;  ///< BO waits until this fraction of pixels has fired
+  /// ... and until the surface holds this much history [ms] (time since the first packet). With
+  /// less, every tau longer than the history renders the same events and M(tau) favours
+  /// tau_max: on uwe-sim, BO run after 17-33 ms of data picked 99-100 ms every time.
+  double min_history_ms = 200.0;
 
   template <class V>
   void visit(V& v) {
@@ -92,6 +96,7 @@ struct BayesOptOptions {
     v("signal_variance", signal_variance, params::positive());
     v("noise_sigma", noise_sigma, params::positive());
     v("min_fired_fraction", min_fired_fraction, params::in(0.0, 1.0));
+    v("min_history_ms", min_history_ms, params::non_negative());
   }
   friend bool operator==(const BayesOptOptions&, const BayesOptOptions&) = default;
 };

@@ -130,6 +130,7 @@ class TauController {
   std::uint64_t packets_online_ = 0, rounds_applied_ = 0, rounds_busy_ = 0;
   std::optional<SearchRound> last_round_;
   std::optional<BayesOptResult> bo_;
+  TimeNs first_packet_ns_ = -1;  ///< t_ref of the first packet seen (stage-1 history gate)
 
   // Hand-off with the worker (guarded by mutex_; the worker never holds it while scoring).
   std::mutex mutex_;

@@ -64,12 +64,28 @@ TimeSurface textured_surface(double v, TimeNs* t_ref) {
   return ts;
 }
 
+TEST(TauController, BayesOptWaitsForHistory) {
+  TimeNs t_ref = 0;
+  const TimeSurface ts = textured_surface(0.4, &t_ref);
+  TauOptions o;
+  o.online.threaded = false;
+  o.bayes_opt.min_history_ms = 200.0;
+  TauController c(o);
+  // The first packet starts the clock; BO waits until 200 ms of data have passed.
+  EXPECT_EQ(c.on_packet(ts, t_ref), PacketOutcome::kWaiting);
+  EXPECT_EQ(c.on_packet(ts, t_ref + from_ms(199.0)), PacketOutcome::kWaiting);
+  EXPECT_FALSE(c.bayes_opt_result().has_value());
+  EXPECT_EQ(c.on_packet(ts, t_ref + from_ms(200.0)), PacketOutcome::kBayesOptDone);
+  EXPECT_TRUE(c.bayes_opt_result().has_value());
+}
+
 TEST(TauController, StagesAndSerialModeAreDeterministic) {
   TimeNs t_ref = 0;
   const TimeSurface ts = textured_surface(0.4, &t_ref);
   TauOptions o;
   o.online.threaded = false;
   o.online.every_k_packets = 2;
+  o.bayes_opt.min_history_ms = 0.0;  // the history gate has its own test
   std::vector<double> runs[2];
   for (auto& taus : runs) {
     TauController c(o);
