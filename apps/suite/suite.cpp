@@ -17,15 +17,20 @@ namespace fs = std::filesystem;
 
 std::vector<SuiteConfig> paper_configs() {
   std::vector<SuiteConfig> c;
-  auto fixed = [](const char* prior, const char* tri, int tau) {
+  auto fixed = [](const char* prior, const char* tri, int tau, const char* stereo_extra = "") {
     return fmt::format(
-        "frontend:\n  stereo:\n    prior: {}\nbackend:\n  triangulation:\n    mode: {}\n"
+        "frontend:\n  stereo:\n    prior: {}\n{}backend:\n  triangulation:\n    mode: {}\n"
         "pipeline:\n  adaptive_tau: false\nrepresentation:\n  tau:\n    tau_init_ms: {}\n",
-        prior, tri, tau);
+        prior, stereo_extra, tri, tau);
   };
+  // ESIO's stereo KLT is VINS-Fusion's (21 px window, 3 pyramid levels): without a prior the
+  // right-image search starts at the left position, and our 11 px / 2 levels cannot reach the
+  // disparities of a 0.2 m baseline (S05, 8 s: 7.6 matches a frame and no initialisation, vs 104
+  // and ATE 0.022 m with ESIO's settings; docs/benchmarks.md).
+  const char* esio_stereo = "    klt:\n      win_size: 21\n      max_level: 3\n";
   for (int tau : {20, 50, 80}) {
     c.push_back({fmt::format("esio_{}", tau), fmt::format("ESIO-like {} ms", tau),
-                 fixed("none", "first_only", tau), true});
+                 fixed("none", "first_only", tau, esio_stereo), true});
   }
   for (int tau : {20, 50, 80}) {
     c.push_back({fmt::format("ours_{}", tau), fmt::format("ours {} ms", tau),

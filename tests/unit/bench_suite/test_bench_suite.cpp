@@ -70,6 +70,11 @@ TEST(BenchSuite, PaperConfigsLoadAsTheirTableIColumns) {
     EXPECT_EQ(cfg.frontend.stereo.prior,
               esio ? frontend::PriorMode::kNone : frontend::PriorMode::kAdaptive)
         << c.name;
+    // ESIO's stereo KLT (VINS-Fusion: 21 px, 3 levels) for the baselines, ours otherwise.
+    EXPECT_EQ(cfg.frontend.stereo.klt.win_size, esio ? 21 : defaults.frontend.stereo.klt.win_size)
+        << c.name;
+    EXPECT_EQ(cfg.frontend.stereo.klt.max_level, esio ? 3 : defaults.frontend.stereo.klt.max_level)
+        << c.name;
     const bool first_only = esio || c.name == "ours_50_first_only";
     EXPECT_EQ(cfg.backend.triangulation.mode, first_only ? backend::TriangulationMode::kFirstOnly
                                                          : backend::TriangulationMode::kLatestFirst)
