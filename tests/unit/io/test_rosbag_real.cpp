@@ -16,7 +16,7 @@ namespace {
 
 const std::string kBag = test::shared_data("event_camera_py/test_events_1.bag");
 
-#define SKIP_WITHOUT_BAG()                                                 \
+#define SKIP_WITHOUT_BAG() \
   if (!std::filesystem::exists(kBag)) GTEST_SKIP() << "real data absent: " << kBag
 
 TEST(RosbagReal, InspectFindsUpstreamCounts) {
