@@ -449,23 +449,14 @@ InputSummary inspect_ecd(const std::string& path) {
     EventFile f;
     f.reader = std::make_unique<LineReader>(p);
     EventArray ev;
-    TimeNs max_t = std::numeric_limits<TimeNs>::min();
     while (!f.ended) {
       ev.clear();
       f.read(ev, kEventsPerRead, std::numeric_limits<TimeNs>::max());
-      for (const Event& e : ev) {
-        if (ts.events == 0) ts.t_event_first_ns = e.t_ns;
-        if (e.t_ns < max_t) ++ts.out_of_order;
-        max_t = std::max(max_t, e.t_ns);
-        ++ts.events;
-        ++(e.polarity ? ts.on : ts.off);
-        ts.width = std::max(ts.width, e.x + 1);
-        ts.height = std::max(ts.height, e.y + 1);
-      }
+      tally_events(ev, ts, /*infer_size=*/true);
     }
     ts.out_of_bounds = f.out_of_bounds;
     ts.messages = ts.events;
-    ts.t_event_last_ns = max_t;
+    const TimeNs max_t = ts.t_event_last_ns;
     ts.t_first_ns = ts.t_event_first_ns;
     ts.t_last_ns = ts.t_event_last_ns;
     if (ts.events > 1 && max_t > ts.t_event_first_ns) {

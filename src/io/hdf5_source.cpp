@@ -517,22 +517,12 @@ InputSummary inspect_hdf5(const std::string& path) {
     ts.type = s->layout() + "/events";
     ts.decoded = ts.is_events = true;
     EventArray ev;
-    TimeNs max_t = std::numeric_limits<TimeNs>::min();
     while (true) {
       ev.clear();
       if (!s->read(ev, kEventsPerRead)) break;
       ++ts.messages;
-      for (const Event& e : ev) {
-        if (ts.events == 0) ts.t_event_first_ns = e.t_ns;
-        if (e.t_ns < max_t) ++ts.out_of_order;
-        max_t = std::max(max_t, e.t_ns);
-        ++ts.events;
-        ++(e.polarity ? ts.on : ts.off);
-        ts.width = std::max(ts.width, e.x + 1);
-        ts.height = std::max(ts.height, e.y + 1);
-      }
+      tally_events(ev, ts, /*infer_size=*/true);
     }
-    ts.t_event_last_ns = ts.events ? max_t : 0;
     ts.t_first_ns = ts.t_event_first_ns;
     ts.t_last_ns = ts.t_event_last_ns;
     if (ts.events > 0) {

@@ -309,7 +309,6 @@ InputSummary inspect_rosbag(const std::string& path) {
   sum.file_bytes = std::filesystem::file_size(path);
   std::map<std::string, std::size_t> index;
   std::vector<EventDecoder> decoders;
-  std::vector<TimeNs> max_event_t;
   std::vector<std::set<std::string>> encodings;
   std::map<std::uint32_t, std::size_t> by_conn;
   for (const auto& [name, t] : list_topics(bag)) {
@@ -325,7 +324,6 @@ InputSummary inspect_rosbag(const std::string& path) {
       EventDecoder d;
       d.kind = t.kind;
       decoders.push_back(std::move(d));
-      max_event_t.push_back(std::numeric_limits<TimeNs>::min());
       encodings.emplace_back();
     }
   }
@@ -356,16 +354,7 @@ InputSummary inspect_rosbag(const std::string& path) {
           ts.height = static_cast<int>(h);
         }
         if (events.empty()) ++ts.empty_messages;
-        for (const Event& e : events) {
-          if (e.t_ns < max_event_t[i]) ++ts.out_of_order;
-          max_event_t[i] = std::max(max_event_t[i], e.t_ns);
-          ++(e.polarity ? ts.on : ts.off);
-        }
-        if (!events.empty()) {
-          if (ts.events == 0) ts.t_event_first_ns = events.front().t_ns;
-          ts.t_event_last_ns = max_event_t[i];
-        }
-        ts.events += events.size();
+        tally_events(events, ts, /*infer_size=*/false);
         if (kind == Kind::kEventPacket) ts.triggers = decoders[i].packet.counts().triggers;
       } else {
         const TimeNs ts_ns = kind == Kind::kImu           ? rosmsg::decode_imu(buf).t_ns

@@ -23,6 +23,28 @@ InputSummary inspect_ecd(const std::string& path);
 std::unique_ptr<EventSource> open_hdf5(const std::string& path, const SourceOptions& options);
 InputSummary inspect_hdf5(const std::string& path);
 
+/// Adds one batch of decoded events to a topic's inspect counts: events, ON/OFF, events older than
+/// the topic's latest so far (out_of_order), and the first / latest event time
+/// (t_event_last_ns is the running maximum). With infer_size, width/height grow to cover the
+/// events (formats that do not state the sensor size).
+inline void tally_events(const EventArray& events, TopicSummary& ts, bool infer_size) {
+  for (const Event& e : events) {
+    if (ts.events == 0) {
+      ts.t_event_first_ns = ts.t_event_last_ns = e.t_ns;
+    } else if (e.t_ns < ts.t_event_last_ns) {
+      ++ts.out_of_order;
+    } else {
+      ts.t_event_last_ns = e.t_ns;
+    }
+    ++ts.events;
+    ++(e.polarity ? ts.on : ts.off);
+    if (infer_size) {
+      ts.width = std::max(ts.width, static_cast<int>(e.x) + 1);
+      ts.height = std::max(ts.height, static_cast<int>(e.y) + 1);
+    }
+  }
+}
+
 /// Removes events with x >= width or y >= height from events[from, end); returns how many.
 /// A zero width or height means unknown: nothing is removed.
 inline std::uint64_t drop_out_of_bounds(EventArray& events, std::size_t from, std::uint32_t width,
