@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -18,15 +19,19 @@
 #include "aquaev/io/bag_reader.hpp"
 
 namespace {
-/// One temporary file per process, rewritten for every input.
+/// One temporary file per process (mkstemp in the system temp folder), rewritten for every
+/// input and removed at exit.
 const std::string& scratch_path() {
-  static const std::string path = [] {
-    std::string p = "/tmp/aquaev_fuzz_bag_XXXXXX";
-    const int fd = mkstemp(p.data());
+  // Never destroyed, so the exit handler that removes the file can still read it.
+  static const std::string* const path = [] {
+    auto* p = new std::string(
+        (std::filesystem::temp_directory_path() / "aquaev_fuzz_bag_XXXXXX").string());
+    const int fd = mkstemp(p->data());
     if (fd >= 0) close(fd);
+    std::atexit([] { std::remove(scratch_path().c_str()); });
     return p;
   }();
-  return path;
+  return *path;
 }
 }  // namespace
 
@@ -45,15 +50,4 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   return 0;
 }
 
-#ifndef AQUAEV_LIBFUZZER
-int main(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    std::ifstream in(argv[i], std::ios::binary);
-    const std::vector<char> b{std::istreambuf_iterator<char>(in), {}};
-    LLVMFuzzerTestOneInput(reinterpret_cast<const std::uint8_t*>(b.data()), b.size());
-  }
-  std::printf("ran %d inputs\n", argc - 1);
-  std::remove(scratch_path().c_str());
-  return 0;
-}
-#endif
+#include "corpus_main.hpp"

@@ -60,6 +60,7 @@ void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats)
   cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, p0_back, st_bwd, err, win,
                            opt_.klt.max_level, crit, 0, opt_.klt.min_eig_threshold);
 
+  // ok: both KLT directions converged and the forward-backward error is within eps_fb_px.
   std::vector<unsigned char> ok(n);
   for (std::size_t i = 0; i < n; ++i) {
     const cv::Point2f e = p0_back[i] - p0[i];
@@ -72,7 +73,6 @@ void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats)
   std::vector<Eigen::Vector2d> prev_xn;
   kept.reserve(n);
   prev_xn.reserve(n);
-  const double eps2 = opt_.eps_fb_px * opt_.eps_fb_px;
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d uv(p1[i].x, p1[i].y);
     Track t = tracks_[i];
@@ -81,8 +81,7 @@ void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats)
       ++stats.klt_failed;
       continue;
     }
-    const cv::Point2f e = p0_back[i] - p0[i];
-    if (static_cast<double>(e.dot(e)) > eps2) {
+    if (ok[i] == 0) {
       ++stats.fb_rejected;
       continue;
     }
