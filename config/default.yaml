@@ -125,6 +125,8 @@ backend:
     pnp_iterations: 100
     pnp_seed: 12345
     max_gravity_error: 0.3
+    level_window_s: 0.2
+    report_before_alignment: false
   failure:
     min_tracked_landmarks: 8
     max_reproj_rms_px: 6.0

@@ -207,7 +207,7 @@ FrameResult Estimator::add_frame(const FrameTracks& frame,
     return res;
   }
   res.state = state_;
-  res.pose_valid = state_ == TrackingState::kTracking;
+  res.pose_valid = pose_reportable();
   if (res.pose_valid) {
     last_good_pose_ = cur.T_w_b();
     have_last_good_ = true;
@@ -227,7 +227,7 @@ bool Estimator::try_start(std::unique_ptr<Frame> f, FrameResult& res) {
   for (const auto& [id, o] : f->obs) ok += triangulate_stereo(rig_, o, opt_.triangulation) ? 1 : 0;
   res.state = TrackingState::kInitializing;
   if (ok < opt_.init.min_stereo_points) return false;
-  f->set_T_w_b(start_pose_);
+  f->set_T_w_b(have_last_good_ ? start_pose_ : levelled_start(f->t_ns));
   f->v().setZero();
   f->ba() = start_ba_;
   f->bg() = start_bg_;
@@ -243,13 +243,38 @@ bool Estimator::try_start(std::unique_ptr<Frame> f, FrameResult& res) {
   state_ = opt_.use_imu ? TrackingState::kInitializing : TrackingState::kTracking;
   fill_result(cur, res);
   res.state = state_;
-  res.pose_valid = state_ == TrackingState::kTracking;
+  res.pose_valid = pose_reportable();
   if (res.pose_valid) {
     last_good_pose_ = cur.T_w_b();
     have_last_good_ = true;
   }
   ++stats_.keyframes;
   return true;
+}
+
+Eigen::Isometry3d Estimator::levelled_start(TimeNs t_cam_ns) const {
+  Eigen::Isometry3d T = start_pose_;
+  if (!opt_.use_imu || opt_.init.level_window_s <= 0.0) return T;
+  // At low acceleration the accelerometer reads the specific force -g in the body frame, i.e. it
+  // points up: rotate it onto +z of the world. Yaw stays unobservable and is left at zero.
+  const TimeNs t_end = t_cam_ns + rig_.time_offset_ns;
+  const TimeNs t_begin = t_end - from_seconds(opt_.init.level_window_s);
+  Eigen::Vector3d f_b = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (const auto& s : imu_) {
+    if (s.t_ns < t_begin || s.t_ns > t_end) continue;
+    f_b += s.acc;
+    ++n;
+  }
+  if (n == 0 || f_b.norm() < 1e-6) return T;
+  T.linear() = Eigen::Quaterniond::FromTwoVectors(f_b, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return T;
+}
+
+bool Estimator::pose_reportable() const {
+  if (state_ == TrackingState::kTracking) return true;
+  return state_ == TrackingState::kInitializing && opt_.use_imu &&
+         opt_.init.report_before_alignment && !window_.empty();
 }
 
 void Estimator::predict(Frame& f) const {

@@ -150,6 +150,10 @@ class Estimator {
   [[nodiscard]] std::size_t index_of(std::uint64_t id) const;
   [[nodiscard]] Eigen::Vector3d gravity() const;
   void fill_result(const Frame& f, FrameResult& res) const;
+  /// Pose of the first frame: start_pose_ with roll and pitch from the accelerometer.
+  [[nodiscard]] Eigen::Isometry3d levelled_start(TimeNs t_cam_ns) const;
+  /// Whether this frame's pose goes out (tracking, or visual-only before the IMU alignment).
+  [[nodiscard]] bool pose_reportable() const;
 
   StereoRig rig_;
   BackendOptions opt_;

@@ -151,6 +151,13 @@ struct InitOptions {
   int pnp_iterations = 100;        ///< PnP RANSAC iterations
   std::int64_t pnp_seed = 12345;   ///< RANSAC random seed (fixed: deterministic results)
   double max_gravity_error = 0.3;  ///< | |g_est| - g | / g above this rejects the alignment
+  /// With an IMU: the first pose's roll and pitch come from the mean accelerometer reading over
+  /// this span before the first frame (0 = start level with the body frame). The visual-only
+  /// poses before the alignment are then already close to gravity-aligned.
+  double level_window_s = 0.2;
+  /// With an IMU: report the stereo-only poses computed before the visual-inertial alignment
+  /// (state `initializing`, pose valid). false = no poses until the alignment succeeds.
+  bool report_before_alignment = false;
 
   template <class V>
   void visit(V& v) {
@@ -161,6 +168,8 @@ struct InitOptions {
     v("pnp_iterations", pnp_iterations, params::at_least(1));
     v("pnp_seed", pnp_seed, params::at_least(1));
     v("max_gravity_error", max_gravity_error, params::positive());
+    v("level_window_s", level_window_s, params::non_negative());
+    v("report_before_alignment", report_before_alignment);
   }
   friend bool operator==(const InitOptions&, const InitOptions&) = default;
 };

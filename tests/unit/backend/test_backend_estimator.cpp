@@ -198,3 +198,39 @@ TEST(test_backend_estimator, ImuAlignmentRecoversGravityAndGyroBias) {
   EXPECT_NEAR((vg->g_w - Eigen::Vector3d(0, 0, -9.81)).norm(), 0.0, 0.05);
   for (int k = 0; k < 8; ++k) EXPECT_NEAR((vg->v_w[k] - tr.v(0.1 * k)).norm(), 0.0, 0.02) << k;
 }
+
+TEST(test_backend_estimator, ReportsLevelledVisualPosesBeforeTheImuAlignment) {
+  // With report_before_alignment the stereo-only poses of the initialisation go out too, and the
+  // first one is levelled by the accelerometer, so the alignment barely rotates the world.
+  const StereoRig rig = test::make_rig();
+  test::SimOptions so;
+  so.duration_s = 3.0;
+  const test::SimData d = test::simulate(rig, so);
+  BackendOptions opt;
+  opt.use_imu = true;
+  opt.init.report_before_alignment = true;
+  Estimator est(rig, opt);
+  int valid = 0, valid_initialising = 0;
+  bool first = true;
+  for (std::size_t k = 0; k < d.frames.size(); ++k) {
+    const FrameResult r = est.add_frame(d.frames[k], d.imu[k]);
+    if (!r.pose_valid) continue;
+    ++valid;
+    if (r.state == TrackingState::kInitializing) ++valid_initialising;
+    if (first) {
+      // Gravity (world -z) seen in the estimated body frame matches the true one within 2 deg.
+      const Eigen::Vector3d down_est = r.T_w_b.linear().transpose() * Eigen::Vector3d(0, 0, -1);
+      const Eigen::Vector3d down_true = d.gt[k].linear().transpose() * Eigen::Vector3d(0, 0, -1);
+      EXPECT_LT(std::acos(std::min(1.0, down_est.dot(down_true))), 2.0 * M_PI / 180.0);
+      first = false;
+    }
+  }
+  EXPECT_EQ(valid, static_cast<int>(d.frames.size()));
+  EXPECT_GT(valid_initialising, 0);
+  EXPECT_EQ(est.stats().imu_alignments, 1);
+  const RunSummary s = run(rig, d, opt);
+  EXPECT_LT(s.ate_rmse, 0.02 * s.path_length);
+  opt.init.report_before_alignment = false;
+  const RunSummary off = run(rig, d, opt);
+  EXPECT_LT(off.valid, s.valid);
+}
