@@ -12,6 +12,7 @@ void add_bench_command(CLI::App& app) {
   bench->require_subcommand(1);
   add_bench_representation(*bench);
   add_bench_frontend(*bench);
+  add_bench_backend(*bench);
   add_bench_suite(*bench);
 }
 

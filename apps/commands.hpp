@@ -17,6 +17,7 @@ void add_tau_curve_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_bench_representation(CLI::App& bench);
 void add_bench_frontend(CLI::App& bench);
+void add_bench_backend(CLI::App& bench);
 void add_bench_suite(CLI::App& bench);
 
 }  // namespace aquaev::app

@@ -7,6 +7,7 @@ aquaev_add_library(sim
     renderer.cpp
     event_camera.cpp
     simulator.cpp
+    ideal_tracks.cpp
   DEPS aquaev::core Threads::Threads
 )
 
@@ -17,3 +18,10 @@ aquaev_add_library(sim_io
   PRIVATE_DEPS ${OpenCV_LIBS} fmt::fmt nlohmann_json::nlohmann_json
 )
 target_compile_definitions(aquaev_sim_io PRIVATE AQUAEV_SOURCE_DIR="${AQUAEV_SOURCE_DIR}")
+
+# aquaev_sim_ideal_run: the back end on the simulator's ideal tracks (bench backend, tests).
+aquaev_add_library(sim_ideal_run
+  SOURCES
+    ideal_run.cpp
+  DEPS aquaev::sim aquaev::backend aquaev::eval
+)

@@ -3,3 +3,4 @@ aquaev_add_test(test_backend_triangulation SOURCES test_backend_triangulation.cp
 aquaev_add_test(test_backend_preintegration SOURCES test_backend_preintegration.cpp DEPS aquaev::backend)
 aquaev_add_test(test_backend_factors SOURCES test_backend_factors.cpp DEPS aquaev::backend)
 aquaev_add_test(test_backend_estimator SOURCES test_backend_estimator.cpp DEPS aquaev::backend)
+aquaev_add_test(test_backend_ideal_tracks SOURCES test_backend_ideal_tracks.cpp DEPS aquaev::sim_ideal_run aquaev::sim_io)

@@ -1,0 +1,43 @@
+// The back end on the simulator's ground-truth tracks (sim::IdealTracker): exact without noise,
+// and within a regression bound with 0.3 px of white noise (figures: docs/backend.md).
+#include <cstdio>
+
+#include <gtest/gtest.h>
+
+#include "aquaev/sim/dataset_writer.hpp"
+#include "aquaev/sim/ideal_run.hpp"
+
+using namespace aquaev;
+
+namespace {
+
+sim::IdealRunResult run(double noise_px, bool use_imu) {
+  sim::Scenario sc = sim::load_scenario("smoke");
+  sc.duration_s = 2.0;
+  sim::IdealTrackOptions t;
+  t.pixel_noise_px = noise_px;
+  backend::BackendOptions opt;
+  opt.use_imu = use_imu;
+  const auto r = sim::run_backend_on_ideal_tracks(sc, opt, t);
+  std::printf("noise %.1f px imu %d: %d/%d poses, ATE %.5f m (%.2f %% of %.2f m)\n", noise_px,
+              use_imu, r.poses, r.frames, r.ate_rmse_m, 100.0 * r.ate_rmse_m / r.path_m, r.path_m);
+  return r;
+}
+
+}  // namespace
+
+TEST(test_backend_ideal_tracks, StereoOnlyIsExactOnNoiseFreeTracks) {
+  const sim::IdealRunResult r = run(0.0, false);
+  EXPECT_EQ(r.reinitialisations, 0);
+  EXPECT_GE(r.poses, r.frames - 1);
+  EXPECT_LT(r.ate_rmse_m, 1e-4);
+}
+
+TEST(test_backend_ideal_tracks, StaysAccurateWithPixelNoise) {
+  for (const bool imu : {false, true}) {
+    const sim::IdealRunResult r = run(0.3, imu);
+    EXPECT_EQ(r.reinitialisations, 0);
+    EXPECT_GT(r.poses, r.frames / 3);  // with the IMU, poses start at the alignment
+    EXPECT_LT(r.ate_rmse_m, 0.015 * r.path_m) << "imu " << imu;  // measured 0.97 % / 0.33 % (2 s)
+  }
+}
