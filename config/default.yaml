@@ -102,7 +102,7 @@ backend:
     num_threads: 1
     loss: huber
     loss_scale_px: 1.5
-    pixel_sigma: 1.0
+    pixel_sigma: 1.5
     solve_every_frame: false
   window:
     size: 10
@@ -141,6 +141,7 @@ pipeline:
   min_events_per_frame: 200
   adaptive_tau: true
   metric_every_frame: true
+  bayes_opt_on_reinit: true
 calibration:
   orthonormality: 1e-05
   stereo_rotation_rad: 0.001

@@ -729,9 +729,10 @@ bool Estimator::align_imu() {
 // ---------------------------------------------------------------------------
 std::string Estimator::check_failure(const FrameResult& res, const Frame& prev, const Frame& cur) {
   const auto& F = opt_.failure;
-  if (res.triangulated < F.min_tracked_landmarks) {
+  if (res.tracked_landmarks < F.min_tracked_landmarks) {
     ++stats_.failures_few_tracks;
-    return "too few tracked landmarks";
+    return fmt::format("too few tracked landmarks ({} anchored in earlier frames, {} with depth)",
+                       res.tracked_landmarks, res.triangulated);
   }
   if (res.reproj_rms_px > F.max_reproj_rms_px || outlier_ratio_ > F.max_outlier_ratio) {
     ++stats_.failures_reprojection;
@@ -911,12 +912,15 @@ void Estimator::fill_result(const Frame& f, FrameResult& res) const {
   res.ba = f.ba();
   res.bg = f.bg();
   res.keyframe = f.keyframe;
-  int tri = 0;
+  int tri = 0, tracked = 0;
   for (const auto& [id, o] : f.obs) {
     const auto it = landmarks_.find(id);
-    tri += (it != landmarks_.end() && it->second.has_depth) ? 1 : 0;
+    if (it == landmarks_.end() || !it->second.has_depth) continue;
+    ++tri;
+    tracked += it->second.anchor != f.id ? 1 : 0;
   }
   res.triangulated = tri;
+  res.tracked_landmarks = tracked;
 }
 
 std::vector<MapPoint> Estimator::map_points() const {

@@ -129,6 +129,10 @@ void Odometry::update_tau_stage(const FrameOutput& out) {
   const bool tracking = out.backend.state == backend::TrackingState::kTracking;
   if (!config_.pipeline.adaptive_tau) return;
   if (tracking && tau_->stage() == representation::TauStage::kFrozen) tau_->start_online();
+  if (out.backend.state == backend::TrackingState::kLost && config_.pipeline.bayes_opt_on_reinit) {
+    tau_->reset();  // stage 1 runs on the next packet, before the re-initialisation
+    return;
+  }
   if (!tracking && tau_->stage() == representation::TauStage::kOnline) tau_->freeze();
 }
 

@@ -48,7 +48,10 @@ struct FrameResult {
   int features = 0;      ///< features in the frame
   int stereo = 0;        ///< features with a right match
   int triangulated = 0;  ///< features whose landmark has a depth
-  int new_depths = 0;    ///< landmarks that received a depth at this frame
+  /// Of those, the landmarks anchored in an earlier frame: only they constrain this frame's pose
+  /// (a landmark seeded here does not). The failure check counts these.
+  int tracked_landmarks = 0;
+  int new_depths = 0;  ///< landmarks that received a depth at this frame
   int landmarks_in_solve = 0;
   bool keyframe = false;
   double solve_ms = 0.0;

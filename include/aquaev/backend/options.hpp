@@ -66,8 +66,10 @@ struct SolverOptions {
   double max_solve_time_s = 0.05;  ///< wall-clock budget per solve [s]
   int num_threads = 1;             ///< 1 keeps the result deterministic
   RobustLoss loss = RobustLoss::kHuber;
-  double loss_scale_px = 1.5;      ///< robust kernel scale [px]
-  double pixel_sigma = 1.0;        ///< reprojection noise [px]
+  double loss_scale_px = 1.5;  ///< robust kernel scale [px]
+  /// Reprojection noise [px]: sets the weight of vision against the IMU. 1.5 is VINS-Mono's value
+  /// and close to the post-solve residual RMS of keyframes (1.1-1.5 px, docs/backend.md).
+  double pixel_sigma = 1.5;
   bool solve_every_frame = false;  ///< false: full window solve on keyframes, motion-only otherwise
 
   template <class V>
@@ -176,7 +178,7 @@ struct InitOptions {
 
 /// Failure detection thresholds; a failure resets the estimator (re-initialisation).
 struct FailureOptions {
-  int min_tracked_landmarks = 8;   ///< landmarks with depth observed in the newest frame
+  int min_tracked_landmarks = 8;   ///< landmarks with depth from earlier frames seen in the newest
   double max_reproj_rms_px = 6.0;  ///< RMS reprojection error after the solve [px]
   double max_velocity_mps = 10.0;  ///< |v_w| [m/s]
   double max_acc_bias = 2.0;       ///< |ba| [m/s^2]

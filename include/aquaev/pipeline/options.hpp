@@ -19,6 +19,9 @@ struct PipelineOptions {
   bool adaptive_tau = true;
   /// Evaluate M(tau) on every frame's left surface for diagnostics.csv (about 0.1 ms a frame).
   bool metric_every_frame = true;
+  /// When the estimator loses track, run stage 1 (BO) again before it re-initialises, as at the
+  /// start; false: keep the last tau frozen until tracking resumes.
+  bool bayes_opt_on_reinit = true;
 
   template <class V>
   void visit(V& v) {
@@ -26,6 +29,7 @@ struct PipelineOptions {
     v("min_events_per_frame", min_events_per_frame, params::non_negative());
     v("adaptive_tau", adaptive_tau);
     v("metric_every_frame", metric_every_frame);
+    v("bayes_opt_on_reinit", bayes_opt_on_reinit);
   }
   friend bool operator==(const PipelineOptions&, const PipelineOptions&) = default;
 };
