@@ -26,8 +26,8 @@ frontend:
     ransac: true
     ransac_threshold_px: 1.0
     ransac_confidence: 0.99
-    reference_span: 8
-    reference_max_shift_px: 1.5
+    reference_span: 24
+    reference_max_shift_px: 4.0
     klt:
       win_size: 11
       max_level: 2
@@ -129,6 +129,8 @@ backend:
     report_before_alignment: false
   failure:
     min_tracked_landmarks: 8
+    max_blind_s: 0.1
+    max_blind_imu_s: 1.0
     max_reproj_rms_px: 6.0
     max_velocity_mps: 10.0
     max_acc_bias: 2.0

@@ -197,6 +197,7 @@ FrameResult Estimator::add_frame(const FrameTracks& frame,
 
   fill_result(cur, res);
   const std::string failure = check_failure(res, *window_[window_.size() - 2], cur);
+  prev_frame_ns_ = cur.t_ns;
   if (!failure.empty()) {
     res.state = TrackingState::kLost;
     res.failure = failure;
@@ -234,6 +235,7 @@ bool Estimator::try_start(std::unique_ptr<Frame> f, FrameResult& res) {
   f->keyframe = true;
   window_.push_back(std::move(f));
   Frame& cur = *window_.back();
+  prev_frame_ns_ = cur.t_ns;
   add_observations(cur);
   res.new_depths = seed_depths();
   for (int i = 0; i < 7; ++i) gauge_pose_(i) = cur.pose[i];
@@ -729,10 +731,15 @@ bool Estimator::align_imu() {
 // ---------------------------------------------------------------------------
 std::string Estimator::check_failure(const FrameResult& res, const Frame& prev, const Frame& cur) {
   const auto& F = opt_.failure;
-  if (res.tracked_landmarks < F.min_tracked_landmarks) {
+  const double blind_s = to_seconds(cur.t_ns - prev_frame_ns_);
+  const bool after_blind = blind_s > (imu_active_ ? F.max_blind_imu_s : F.max_blind_s);
+  if (res.triangulated < F.min_tracked_landmarks ||
+      (after_blind && res.tracked_landmarks < F.min_tracked_landmarks)) {
     ++stats_.failures_few_tracks;
-    return fmt::format("too few tracked landmarks ({} anchored in earlier frames, {} with depth)",
-                       res.tracked_landmarks, res.triangulated);
+    return fmt::format(
+        "too few tracked landmarks ({} with depth, {} anchored in earlier frames; {:.2f} s since "
+        "the previous frame)",
+        res.triangulated, res.tracked_landmarks, blind_s);
   }
   if (res.reproj_rms_px > F.max_reproj_rms_px || outlier_ratio_ > F.max_outlier_ratio) {
     ++stats_.failures_reprojection;

@@ -1,11 +1,8 @@
 /// The whole system on the simulated `smoke` scenario: it must initialise, keep tracking to the end
-/// without re-initialising, stay within a regression bound on the ATE, and give the same
-/// trajectory twice in serial mode.
-///
-/// The ATE bounds are regression guards, NOT issue #7's target of 2 % of the path, which this
-/// scenario misses narrowly with the IMU (measured 2.08 %; docs/results.md) and clearly without
-/// it (6.2 %): accuracy on time-surface tracks is limited by track drift under moving caustics
-/// (docs/frontend.md). The printed figures are the ones to compare with the target.
+/// without re-initialising, meet issue #7's ATE target with the IMU (under 2 % of the path;
+/// measured 1.38 %, docs/results.md), stay within a regression bound without it (measured 3.78 %;
+/// the 2 % target is not met there), and give the same trajectory twice in serial mode. The printed
+/// figures are the ones to compare with the target.
 
 #include <cstdio>
 #include <vector>
@@ -81,9 +78,10 @@ sim::Simulator* SmokeData::sim_ = nullptr;
 std::vector<StereoEventPacket>* SmokeData::packets_ = nullptr;
 eval::Trajectory* SmokeData::gt_ = nullptr;
 
-/// Fraction of the path length the ATE rmse must stay under (regression guards, see above).
-constexpr double kImuAteBound = 0.03;
-constexpr double kStereoOnlyAteBound = 0.10;
+/// Fraction of the path length the ATE rmse must stay under: issue #7's target with the IMU, a
+/// regression guard without it (see above).
+constexpr double kImuAteBound = 0.02;
+constexpr double kStereoOnlyAteBound = 0.06;
 
 TEST_F(SmokeData, StereoInertialTracksToTheEnd) {
   const RunResult r = run(pipeline::Config{});

@@ -172,6 +172,7 @@ class Estimator {
   Eigen::Isometry3d start_pose_ = Eigen::Isometry3d::Identity();  ///< pose of the next init
   Eigen::Vector3d start_ba_ = Eigen::Vector3d::Zero(), start_bg_ = Eigen::Vector3d::Zero();
   bool ever_aligned_ = false;
+  TimeNs prev_frame_ns_ = 0;  ///< time of the previous frame in the window (blind-stretch check)
   Eigen::Isometry3d last_good_pose_ = Eigen::Isometry3d::Identity();
   bool have_last_good_ = false;
   double outlier_ratio_ = 0.0;

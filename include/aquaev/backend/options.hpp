@@ -178,7 +178,13 @@ struct InitOptions {
 
 /// Failure detection thresholds; a failure resets the estimator (re-initialisation).
 struct FailureOptions {
-  int min_tracked_landmarks = 8;   ///< landmarks with depth from earlier frames seen in the newest
+  /// Landmarks with depth seen in the newest frame. Below this the frame has failed. After a
+  /// blind stretch (no tracked frame for longer than max_blind_s, or max_blind_imu_s with active
+  /// IMU factors) only landmarks anchored in earlier frames count: ones seeded in the newest frame
+  /// say nothing about its pose, which is then a pure prediction.
+  int min_tracked_landmarks = 8;
+  double max_blind_s = 0.1;        ///< [s] stereo only: longer without a tracked frame = blind
+  double max_blind_imu_s = 1.0;    ///< [s] with active IMU factors (the IMU bridges shorter gaps)
   double max_reproj_rms_px = 6.0;  ///< RMS reprojection error after the solve [px]
   double max_velocity_mps = 10.0;  ///< |v_w| [m/s]
   double max_acc_bias = 2.0;       ///< |ba| [m/s^2]
@@ -190,6 +196,8 @@ struct FailureOptions {
   template <class V>
   void visit(V& v) {
     v("min_tracked_landmarks", min_tracked_landmarks, params::at_least(0));
+    v("max_blind_s", max_blind_s, params::positive());
+    v("max_blind_imu_s", max_blind_imu_s, params::positive());
     v("max_reproj_rms_px", max_reproj_rms_px, params::positive());
     v("max_velocity_mps", max_velocity_mps, params::positive());
     v("max_acc_bias", max_acc_bias, params::positive());

@@ -43,10 +43,10 @@ struct TrackerOptions {
   /// time surfaces under-estimates sub-pixel motion (about 13 % at 0.5 px/frame on uwe-sim
   /// smoke, docs/frontend.md), so chained tracks drift; this bounds the chain to one hop per
   /// span. 0 or 1: plain frame-to-frame tracking.
-  int reference_span = 8;
+  int reference_span = 24;
   /// A refinement that moves the chained estimate by more than this is rejected [px] (the
   /// chained position is kept and the reference restarts there).
-  double reference_max_shift_px = 1.5;
+  double reference_max_shift_px = 4.0;
   KltOptions klt;
 
   template <class V>
