@@ -486,8 +486,9 @@ Tables write_tables(const SuiteArgs& a, const Plan& p) {
 
   t.timing_md =
       "# Timing (paper Table IV shape): mean time per call [ms]\n\n"
-      "BO (stage 1) runs before the first initialisation (the pipeline freezes tau rather than "
-      "re-running BO on a re-initialisation); the online search runs on a worker thread in "
+      "BO (stage 1) runs before the first initialisation and again before each "
+      "re-initialisation (pipeline.bayes_opt_on_reinit); the online search runs on a worker thread "
+      "in "
       "real-time mode, so its per-round cost is measured where it runs inline (serial runs). "
       "Front end, back end and whole frame: mean over tracked frames.\n\n" +
       suite::timing_markdown(timing_rows(p.root, p.scenarios, !t.rt_results.empty()));
