@@ -258,7 +258,8 @@ Eigen::Isometry3d Estimator::levelled_start(TimeNs t_cam_ns) const {
   Eigen::Isometry3d T = start_pose_;
   if (!opt_.use_imu || opt_.init.level_window_s <= 0.0) return T;
   // At low acceleration the accelerometer reads the specific force -g in the body frame, i.e. it
-  // points up: rotate it onto +z of the world. Yaw stays unobservable and is left at zero.
+  // points up: the smallest rotation taking it onto +z of the world. Yaw is unobservable; it is
+  // whatever that smallest rotation gives.
   const TimeNs t_end = t_cam_ns + rig_.time_offset_ns;
   const TimeNs t_begin = t_end - from_seconds(opt_.init.level_window_s);
   Eigen::Vector3d f_b = Eigen::Vector3d::Zero();

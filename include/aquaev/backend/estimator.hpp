@@ -49,7 +49,7 @@ struct FrameResult {
   int stereo = 0;        ///< features with a right match
   int triangulated = 0;  ///< features whose landmark has a depth
   /// Of those, the landmarks anchored in an earlier frame: only they constrain this frame's pose
-  /// (a landmark seeded here does not). The failure check counts these.
+  /// (a landmark seeded here does not). After a blind stretch the failure check counts these.
   int tracked_landmarks = 0;
   int new_depths = 0;  ///< landmarks that received a depth at this frame
   int landmarks_in_solve = 0;
