@@ -18,7 +18,9 @@ FrameTracks IdealTracker::track(TimeNs t_ns) {
   const StereoRig& rig = sim_.rig();
   const Eigen::Isometry3d T_cl_w = sim_.T_w_c(0, t_ns).inverse();
   const Eigen::Isometry3d T_cr_w = sim_.T_w_c(1, t_ns).inverse();
-  std::normal_distribution<double> noise(0.0, opt_.pixel_noise_px);
+  // A normal distribution needs a positive deviation; without noise it is never drawn from.
+  std::normal_distribution<double> noise(0.0,
+                                         opt_.pixel_noise_px > 0.0 ? opt_.pixel_noise_px : 1.0);
   const auto noisy = [&](const Eigen::Vector2d& uv) {
     return opt_.pixel_noise_px > 0.0 ? Eigen::Vector2d(uv.x() + noise(rng_), uv.y() + noise(rng_))
                                      : uv;
