@@ -18,8 +18,8 @@ target_sources(aquaev PRIVATE cmd_run.cpp)  # run: the whole system
 target_link_libraries(aquaev PRIVATE aquaev::pipeline_run)
 target_sources(aquaev PRIVATE cmd_tau_curve.cpp cmd_bench.cpp cmd_bench_representation.cpp)  # tau-curve, bench
 target_link_libraries(aquaev PRIVATE aquaev::representation aquaev::viz)
-target_sources(aquaev PRIVATE cmd_bench_frontend.cpp cmd_bench_backend.cpp)  # bench frontend, backend
-target_link_libraries(aquaev PRIVATE aquaev::frontend_synthetic aquaev::sim_ideal_run)
+target_sources(aquaev PRIVATE cmd_bench_frontend.cpp cmd_bench_backend.cpp cmd_bench_tracks.cpp)  # bench frontend, backend, tracks
+target_link_libraries(aquaev PRIVATE aquaev::frontend_synthetic aquaev::sim_ideal_run aquaev::sim_track_error)
 if(AQUAEV_BUILD_TESTS)
   enable_testing()  # so that ctest finds apps/suite's test_bench_suite
 endif()

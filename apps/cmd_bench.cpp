@@ -13,6 +13,7 @@ void add_bench_command(CLI::App& app) {
   add_bench_representation(*bench);
   add_bench_frontend(*bench);
   add_bench_backend(*bench);
+  add_bench_tracks(*bench);
   add_bench_suite(*bench);
 }
 

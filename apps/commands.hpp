@@ -18,6 +18,7 @@ void add_bench_command(CLI::App& app);
 void add_bench_representation(CLI::App& bench);
 void add_bench_frontend(CLI::App& bench);
 void add_bench_backend(CLI::App& bench);
+void add_bench_tracks(CLI::App& bench);
 void add_bench_suite(CLI::App& bench);
 
 }  // namespace aquaev::app

@@ -25,3 +25,10 @@ aquaev_add_library(sim_ideal_run
     ideal_run.cpp
   DEPS aquaev::sim aquaev::backend aquaev::eval
 )
+
+# aquaev_sim_track_error: the front end's tracks against ground truth (bench tracks, tests).
+aquaev_add_library(sim_track_error
+  SOURCES
+    track_error.cpp
+  DEPS aquaev::sim aquaev::frontend aquaev::representation
+)
