@@ -31,18 +31,18 @@ class DiagnosticsWriter {
     out_ << "t_s,tracked,tau_ms,metric,tau_stage,events_left,events_right,features,"
             "stereo_matches,triangulated,new_depths,keyframe,state,solve_ms,solver_iterations,"
             "reproj_rms_px,ts_ms,frontend_ms,backend_ms,total_ms,reinitialisations,failure,"
-            "metric_ms,bo_ms,search_ms,prior_ms\n";
+            "metric_ms,bo_ms,search_ms,prior_ms,tracked_landmarks\n";
   }
   void write(const FrameOutput& f) {
     const auto& b = f.backend;
     out_ << fmt::format(
         "{},{},{:.4f},{:.6g},{},{},{},{},{},{},{},{},{},{:.3f},{},{:.4f},{:.4f},{:.4f},{:.4f},"
-        "{:.4f},{},{},{:.4f},{:.4f},{:.4f},{:.4f}\n",
+        "{:.4f},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{}\n",
         eval::format_seconds(f.t_ns), f.tracked ? 1 : 0, f.tau_ms, f.metric, f.tau_stage,
         f.events_left, f.events_right, f.features, f.stereo_matches, b.triangulated, b.new_depths,
         b.keyframe ? 1 : 0, backend::to_string(b.state), b.solve_ms, b.solver_iterations,
         b.reproj_rms_px, f.ts_ms, f.frontend_ms, f.backend_ms, f.total_ms, b.reinitialisations,
-        b.failure, f.metric_ms, f.bo_ms, f.search_ms, f.prior_ms);
+        b.failure, f.metric_ms, f.bo_ms, f.search_ms, f.prior_ms, b.tracked_landmarks);
   }
 
  private:
