@@ -340,4 +340,10 @@ void write_trajectory(const std::string& path, const Trajectory& traj, Trajector
   if (!out) throw InputError(fmt::format("write failed for trajectory file '{}'", path));
 }
 
+double path_length(const Trajectory& t) {
+  double len = 0.0;
+  for (std::size_t i = 1; i < t.size(); ++i) len += (t[i].p_w_b - t[i - 1].p_w_b).norm();
+  return len;
+}
+
 }  // namespace aquaev::eval

@@ -60,12 +60,6 @@ void write_ply(const std::filesystem::path& path, const std::vector<backend::Map
   }
 }
 
-double path_length(const eval::Trajectory& t) {
-  double len = 0.0;
-  for (std::size_t i = 1; i < t.size(); ++i) len += (t[i].p_w_b - t[i - 1].p_w_b).norm();
-  return len;
-}
-
 }  // namespace
 
 nlohmann::json RunSummary::to_json() const {
@@ -137,7 +131,7 @@ RunSummary run_sequence(io::EventSource& source, const StereoRig& rig, const Con
   write_ply(dir / "map.ply", odometry.map_points());
 
   if (gt) {
-    summary.path_length_m = path_length(*gt);
+    summary.path_length_m = eval::path_length(*gt);
     if (estimate.size() >= 3) {
       try {
         const auto ate = eval::compute_ate(*gt, estimate, eval::EvalOptions{});

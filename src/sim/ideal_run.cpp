@@ -18,7 +18,6 @@ IdealRunResult run_backend_on_ideal_tracks(const Scenario& scenario,
     const auto res = est.add_frame(tracker.track(p->t_ref_ns), p->imu);
     ++r.frames;
     gt.push_back(sim.pose_at(p->t_ref_ns));
-    if (gt.size() > 1) r.path_m += (gt.back().p_w_b - gt[gt.size() - 2].p_w_b).norm();
     if (!res.pose_valid) continue;
     PoseStamped pose;
     pose.t_ns = res.t_ns;
@@ -26,6 +25,7 @@ IdealRunResult run_backend_on_ideal_tracks(const Scenario& scenario,
     pose.q_w_b = Eigen::Quaterniond(res.T_w_b.linear()).normalized();
     estimate.push_back(pose);
   }
+  r.path_m = eval::path_length(gt);
   r.poses = static_cast<int>(estimate.size());
   r.reinitialisations = est.stats().reinitialisations;
   if (estimate.size() >= 3) r.ate_rmse_m = eval::compute_ate(gt, estimate, {}).stats.rmse;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 
 #include <opencv2/core.hpp>
 
@@ -67,10 +68,17 @@ TrackErrorReport measure_track_error(const Scenario& scenario,
           }
         }
       }
+      // The floor point under the left pixel now: a new track's first sighting, and the truth
+      // for its stereo match. Ray-cast at most once per feature.
+      std::optional<std::optional<Eigen::Vector3d>> p_here;
+      const auto floor_here = [&]() -> const std::optional<Eigen::Vector3d>& {
+        if (!p_here) p_here = sim.floor_point(0, t, f.uv_left);
+        return *p_here;
+      };
       // Against the first sighting.
       auto it = first.find(f.id);
       if (it == first.end()) {
-        const auto p_w = sim.floor_point(0, t, f.uv_left);
+        const auto& p_w = floor_here();
         if (!p_w) continue;
         it = first.emplace(f.id, First{*p_w, f.uv_left}).first;
       }
@@ -86,7 +94,7 @@ TrackErrorReport measure_track_error(const Scenario& scenario,
       }
       // Stereo: the true right pixel of the floor point under the left pixel.
       if (f.uv_right) {
-        const auto p_w = sim.floor_point(0, t, f.uv_left);
+        const auto& p_w = floor_here();
         Eigen::Vector2d uv_r;
         if (p_w && rig.right->project(T_cr_w * *p_w, uv_r)) {
           const double e = (uv_r - *f.uv_right).norm();

@@ -62,13 +62,7 @@ class SmokeData : public ::testing::Test {
     return r;
   }
 
-  static double path_length() {
-    double len = 0;
-    for (std::size_t i = 1; i < gt_->size(); ++i) {
-      len += ((*gt_)[i].p_w_b - (*gt_)[i - 1].p_w_b).norm();
-    }
-    return len;
-  }
+  static double path_length() { return eval::path_length(*gt_); }
 
   static sim::Simulator* sim_;
   static std::vector<StereoEventPacket>* packets_;

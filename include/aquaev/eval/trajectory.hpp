@@ -17,6 +17,9 @@ namespace aquaev::eval {
 /// Poses in file order (readers keep the order; evaluation does not require sorted stamps).
 using Trajectory = std::vector<PoseStamped>;
 
+/// Sum of the distances between consecutive positions [m] (0 for fewer than two poses).
+double path_length(const Trajectory& t);
+
 /// The trajectory file layouts that are read and written.
 enum class TrajectoryFormat { kTum, kEuroc };
 

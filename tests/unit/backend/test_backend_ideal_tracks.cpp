@@ -38,6 +38,6 @@ TEST(test_backend_ideal_tracks, StaysAccurateWithPixelNoise) {
     const sim::IdealRunResult r = run(0.3, imu);
     EXPECT_EQ(r.reinitialisations, 0);
     EXPECT_GT(r.poses, r.frames / 3);  // with the IMU, poses start at the alignment
-    EXPECT_LT(r.ate_rmse_m, 0.015 * r.path_m) << "imu " << imu;  // measured 0.97 % / 0.33 % (2 s)
+    EXPECT_LT(r.ate_rmse_m, 0.015 * r.path_m) << "imu " << imu;  // measured 0.97 % / 0.36 % (2 s)
   }
 }
