@@ -48,6 +48,11 @@ frontend:
     eps_fb_px: 1.0
     max_epipolar_px: 3.0
     require_positive_depth: true
+    epipolar_offset:
+      enabled: true
+      search_px: 8.0
+      alpha: 0.1
+      min_votes: 20
     klt:
       win_size: 11
       max_level: 2

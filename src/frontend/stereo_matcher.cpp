@@ -1,5 +1,6 @@
 #include "aquaev/frontend/stereo_matcher.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <Eigen/Dense>
@@ -32,16 +33,23 @@ Eigen::Vector2f StereoMatcher::seed_disparity(const StereoQuery& q) const {
                          q.uv_left.y - static_cast<float>(uv_r.y()));
 }
 
+std::optional<double> StereoMatcher::epipolar_distance_px(const Eigen::Vector2d& xn_l,
+                                                          const Eigen::Vector2d& xn_r,
+                                                          Eigen::Vector2d* normal) const {
+  const Eigen::Vector3d line = E_ * xn_l.homogeneous();  // in the right normalized plane
+  const double norm = line.head<2>().norm();
+  if (!(norm > 0.0)) return std::nullopt;
+  if (normal) *normal = line.head<2>() / norm;
+  return xn_r.homogeneous().dot(line) / norm * rig_.right->fx();
+}
+
 bool StereoMatcher::passes_gates(const Eigen::Vector2d& xn_l, const Eigen::Vector2d& xn_r) const {
   const Eigen::Vector3d fl = xn_l.homogeneous();
   const Eigen::Vector3d fr = xn_r.homogeneous();
   if (opt_.max_epipolar_px > 0.0) {
-    const Eigen::Vector3d line = E_ * fl;  // epipolar line in the right normalized plane
-    const double norm = line.head<2>().norm();
-    if (norm > 0.0) {
-      const double dist_px = std::abs(fr.dot(line)) / norm * rig_.right->fx();
-      if (dist_px > opt_.max_epipolar_px) return false;
-    }
+    // xn_r is already corrected by the offset estimate.
+    const auto dist_px = epipolar_distance_px(xn_l, xn_r, nullptr);
+    if (dist_px && std::abs(*dist_px) > opt_.max_epipolar_px) return false;
   }
   if (opt_.require_positive_depth) {
     // Depths along both rays (left frame): lambda_l * fl - lambda_r * R^T fr = c_r.
@@ -110,6 +118,9 @@ std::vector<StereoMatch> StereoMatcher::match(const std::vector<StereoQuery>& qu
   stats.klt_ms = sw.lap();
 
   const double eps2 = opt_.eps_fb_px * opt_.eps_fb_px;
+  const auto& eo = opt_.epipolar_offset;
+  std::vector<double> votes;
+  votes.reserve(n);
   std::vector<std::uint64_t> ids;
   std::vector<Eigen::Vector2f> d_acc;
   ids.reserve(n);
@@ -127,22 +138,52 @@ std::vector<StereoMatch> StereoMatcher::match(const std::vector<StereoQuery>& qu
       ++stats.fb_rejected;
       continue;
     }
+    if (eo.enabled) {
+      // Vote with the raw signed distance, then correct the right point by the current estimate
+      // (along the line's normal: the distance drops by exactly the offset).
+      Eigen::Vector2d normal;
+      if (const auto d = epipolar_distance_px(queries[i].xn_left, xn_r, &normal)) {
+        if (std::abs(*d - offset_px_) <= eo.search_px) votes.push_back(*d);
+        xn_r -= (offset_px_ / rig_.right->fx()) * normal;
+      }
+    }
+    Eigen::Vector2d uv_r_out = uv_r;  // the right pixel of the corrected point
+    if (eo.enabled && offset_px_ != 0.0 && !rig_.right->project(xn_r.homogeneous(), uv_r_out)) {
+      ++stats.gate_rejected;
+      continue;
+    }
     if (!passes_gates(queries[i].xn_left, xn_r)) {
       ++stats.gate_rejected;
       continue;
     }
     out[i].ok = true;
-    out[i].uv_right = pr[i];
+    out[i].uv_right =
+        cv::Point2f(static_cast<float>(uv_r_out.x()), static_cast<float>(uv_r_out.y()));
     out[i].xn_right = xn_r;
     ids.push_back(queries[i].id);
     d_acc.emplace_back(pl[i].x - pr[i].x, pl[i].y - pr[i].y);  // Eq. 17
   }
   stats.matched = static_cast<int>(ids.size());
+  if (eo.enabled) update_offset(votes, stats);
 
   sw.lap();
   prior_.update(ids, d_acc);  // D_k for the next frame
   stats.prior_ms += sw.lap();
   return out;
+}
+
+void StereoMatcher::update_offset(std::vector<double>& votes, StereoStats& stats) {
+  const auto& eo = opt_.epipolar_offset;
+  stats.epipolar_votes = static_cast<int>(votes.size());
+  if (static_cast<int>(votes.size()) >= eo.min_votes) {
+    const auto mid = votes.begin() + static_cast<std::ptrdiff_t>(votes.size() / 2);
+    std::nth_element(votes.begin(), mid, votes.end());
+    // A running mean over the first 1/alpha frames, then an exponential low-pass.
+    ++offset_updates_;
+    const double w = std::max(eo.alpha, 1.0 / offset_updates_);
+    offset_px_ = std::clamp(offset_px_ + w * (*mid - offset_px_), -eo.search_px, eo.search_px);
+  }
+  stats.epipolar_offset_px = offset_px_;
 }
 
 }  // namespace aquaev::frontend

@@ -171,6 +171,7 @@ void Odometry::track(TimeNs t_ref_ns, FrameOutput& out) {
   out.features = static_cast<int>(tracks_.features.size());
   out.stereo_matches = tracks_.stereo_count();
   out.prior_ms = frontend_.stats().stereo.prior_ms;
+  out.epipolar_offset_px = frontend_.stats().stereo.epipolar_offset_px;
   out.frontend_ms = elapsed_ms(start);
 }
 

@@ -93,6 +93,28 @@ struct TrackerOptions {
 enum class PriorMode { kAdaptive, kNone };
 
 /// Left->right stereo matching.
+/// Online estimate of a constant epipolar offset: what a calibration error of the principal
+/// points or of the stereo rotation about the baseline looks like in the images. The epipolar
+/// gate is centred on the estimate and the right observations handed to the back end are
+/// corrected by it (docs/frontend.md).
+struct EpipolarOffsetOptions {
+  bool enabled = true;
+  /// Matches whose signed epipolar distance is within this of the current estimate vote [px];
+  /// the estimate itself stays within +-search_px of the calibration.
+  double search_px = 8.0;
+  double alpha = 0.1;  ///< low-pass weight of a frame's median (the first 1/alpha frames average)
+  int min_votes = 20;  ///< a frame with fewer votes leaves the estimate as it is
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled);
+    v("search_px", search_px, params::positive());
+    v("alpha", alpha, params::open_closed(0.0, 1.0));
+    v("min_votes", min_votes, params::at_least(1));
+  }
+  friend bool operator==(const EpipolarOffsetOptions&, const EpipolarOffsetOptions&) = default;
+};
+
 struct StereoOptions {
   PriorMode prior = PriorMode::kAdaptive;
   /// Seed before any match exists (first frame, after a reset): the disparity of a point at this
@@ -104,6 +126,8 @@ struct StereoOptions {
   /// undistorted right pixels, from the calibrated T_cr_cl. 0 disables.
   double max_epipolar_px = 3.0;
   bool require_positive_depth = true;  ///< reject matches whose triangulated depth is <= 0
+  /// Online estimate of a constant epipolar offset (docs/frontend.md).
+  EpipolarOffsetOptions epipolar_offset;
   KltOptions klt;
 
   template <class V>
@@ -114,6 +138,7 @@ struct StereoOptions {
     v("eps_fb_px", eps_fb_px, params::positive());
     v("max_epipolar_px", max_epipolar_px, params::non_negative());
     v("require_positive_depth", require_positive_depth);
+    v.section("epipolar_offset", epipolar_offset);
     v.section("klt", klt);
   }
   friend bool operator==(const StereoOptions&, const StereoOptions&) = default;

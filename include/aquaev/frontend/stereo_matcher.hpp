@@ -3,6 +3,7 @@
 /// (paper Sec. III-D.1, Eqs. 17-19) or, for the ablation, from the left pixel position (ESIO).
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -25,7 +26,7 @@ struct StereoQuery {
 /// Result for one query.
 struct StereoMatch {
   bool ok = false;
-  cv::Point2f uv_right;
+  cv::Point2f uv_right;  ///< right pixel, corrected by the epipolar offset estimate (when on)
   Eigen::Vector2d xn_right = Eigen::Vector2d::Zero();  ///< undistorted normalized (right camera)
   cv::Point2f
       start;  ///< where the right-image KLT started (p_l - d_hat, Eq. 19; p_l without prior)
@@ -35,9 +36,13 @@ struct StereoMatch {
 struct StereoStats {
   int attempted = 0;
   int matched = 0;
-  int klt_failed = 0;         ///< KLT lost the feature or it left the right image
-  int fb_rejected = 0;        ///< right->left error above eps_fb_px
-  int gate_rejected = 0;      ///< epipolar or depth-sign gate
+  int klt_failed = 0;     ///< KLT lost the feature or it left the right image
+  int fb_rejected = 0;    ///< right->left error above eps_fb_px
+  int gate_rejected = 0;  ///< epipolar or depth-sign gate
+  /// Epipolar offset after this frame [right px]: the signed distance of the right points from
+  /// the calibrated epipolar lines that the gate is centred on (0 when not estimated).
+  double epipolar_offset_px = 0.0;
+  int epipolar_votes = 0;     ///< matches that voted for it in this frame
   int prior_from_id = 0;      ///< prior was the feature's own previous disparity
   int prior_from_median = 0;  ///< prior was the previous frame's median
   int prior_from_seed = 0;    ///< no match yet: seed from initial_depth_m (or zero)
@@ -56,17 +61,29 @@ class StereoMatcher {
                                  const Pyramid& right, StereoStats& stats);
 
   [[nodiscard]] const DisparityPrior& prior() const { return prior_; }
-  /// Forgets the disparity history (the next frame starts from the seed again).
+  /// The current epipolar offset estimate [right px] (StereoOptions::epipolar_offset).
+  [[nodiscard]] double epipolar_offset_px() const { return offset_px_; }
+  /// Forgets the disparity history (the next frame starts from the seed again). The epipolar
+  /// offset is a property of the calibration and is kept.
   void reset() { prior_.reset(); }
 
  private:
   [[nodiscard]] Eigen::Vector2f seed_disparity(const StereoQuery& q) const;
+  /// Signed distance of xn_r from the epipolar line of xn_l [right px], and the line's unit
+  /// normal in the right normalized plane; nullopt when the line is degenerate.
+  [[nodiscard]] std::optional<double> epipolar_distance_px(const Eigen::Vector2d& xn_l,
+                                                           const Eigen::Vector2d& xn_r,
+                                                           Eigen::Vector2d* normal) const;
   [[nodiscard]] bool passes_gates(const Eigen::Vector2d& xn_l, const Eigen::Vector2d& xn_r) const;
+  /// Low-pass update of offset_px_ from this frame's votes (signed distances) [px].
+  void update_offset(std::vector<double>& votes, StereoStats& stats);
 
   StereoOptions opt_;
   StereoRig rig_;
   Eigen::Matrix3d E_;  ///< essential matrix of the rig: xn_r^T E xn_l = 0
   DisparityPrior prior_;
+  double offset_px_ = 0.0;  ///< epipolar offset estimate [right px]
+  int offset_updates_ = 0;  ///< frames that updated it
 };
 
 }  // namespace aquaev::frontend

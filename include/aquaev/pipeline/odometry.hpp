@@ -41,6 +41,8 @@ struct FrameOutput {
   int masked_pixels = 0;
   double kept_fraction = 1.0;
   int features = 0, stereo_matches = 0;
+  /// Epipolar offset estimate of the stereo matcher [right px] (frontend.stereo.epipolar_offset).
+  double epipolar_offset_px = 0.0;
   backend::FrameResult backend;
   double ts_ms = 0.0, frontend_ms = 0.0, backend_ms = 0.0, total_ms = 0.0;
   /// Per-module timings for Table IV [ms]; 0 when the module did not run on this frame:
