@@ -206,6 +206,10 @@ inline bool inside(std::uint32_t x, std::uint32_t y, std::uint32_t w, std::uint3
   return x < w && y < h;
 }
 
+/// Event time arithmetic is unsigned 64-bit and wraps, as upstream's decoders compute it (a
+/// time_base or stamp near the range's end in damaged data must not be signed overflow).
+inline TimeNs wrap_time(std::uint64_t a, std::uint64_t b) { return static_cast<TimeNs>(a + b); }
+
 }  // namespace
 
 // ---- types
@@ -347,7 +351,7 @@ void PacketDecoder::decode_evt3(const EventPacket& p, EventArray& out, bool drop
     }
   };
   auto now = [&]() -> TimeNs {
-    return static_cast<TimeNs>((evt3_high_ | evt3_low_) * 1000) + evt3_offset_ns_;
+    return wrap_time((evt3_high_ | evt3_low_) * 1000, static_cast<std::uint64_t>(evt3_offset_ns_));
   };
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint16_t w = ld16(w8 + 2 * i);
@@ -388,8 +392,8 @@ void PacketDecoder::decode_evt3(const EventPacket& p, EventArray& out, bool drop
         if (!evt3_valid_ && evt3_have_high_) {
           evt3_valid_ = true;
           if (!evt3_offset_set_) {
-            evt3_offset_ns_ =
-                p.header.stamp_ns - static_cast<TimeNs>((evt3_high_ | evt3_low_) * 1000);
+            evt3_offset_ns_ = wrap_time(static_cast<std::uint64_t>(p.header.stamp_ns),
+                                        0 - (evt3_high_ | evt3_low_) * 1000);
             evt3_offset_set_ = true;
           }
         }
@@ -421,7 +425,6 @@ void PacketDecoder::decode_evt3(const EventPacket& p, EventArray& out, bool drop
 void PacketDecoder::decode_mono(const EventPacket& p, EventArray& out, bool drop) {
   const std::size_t n = p.events.size() / 8;
   const std::uint8_t* b = p.events.data();
-  const auto base = static_cast<TimeNs>(p.time_base);
   out.reserve(out.size() + n);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint64_t v = ld64(b + 8 * i);
@@ -432,7 +435,7 @@ void PacketDecoder::decode_mono(const EventPacket& p, EventArray& out, bool drop
       ++counts_.out_of_bounds;
       continue;
     }
-    out.push_back(Event{base + static_cast<TimeNs>(v & 0xFFFFFFFFull), x, y, pol});
+    out.push_back(Event{wrap_time(p.time_base, v & 0xFFFFFFFFull), x, y, pol});
     ++(pol ? counts_.on : counts_.off);
   }
 }
@@ -440,13 +443,13 @@ void PacketDecoder::decode_mono(const EventPacket& p, EventArray& out, bool drop
 void PacketDecoder::decode_libcaer(const EventPacket& p, EventArray& out, bool drop) {
   const std::size_t n = p.events.size() / 8;
   const std::uint8_t* b = p.events.data();
-  TimeNs high = static_cast<TimeNs>(p.time_base);
+  std::uint64_t high = p.time_base;
   std::uint32_t last_low = 0;
   out.reserve(out.size() + n);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t data = ld32(b + 8 * i);
     const std::uint32_t low = ld32(b + 8 * i + 4) & 0x7FFFFFFFu;  // int32 microseconds
-    if (low < last_low) high += (TimeNs{1} << 31) * 1000;         // rollover inside the packet
+    if (low < last_low) high += (std::uint64_t{1} << 31) * 1000;  // rollover inside the packet
     last_low = low;
     const auto x = static_cast<std::uint16_t>((data >> 17) & 0x7FFF);
     const auto y = static_cast<std::uint16_t>((data >> 2) & 0x7FFF);
@@ -455,7 +458,7 @@ void PacketDecoder::decode_libcaer(const EventPacket& p, EventArray& out, bool d
       ++counts_.out_of_bounds;
       continue;
     }
-    out.push_back(Event{high + static_cast<TimeNs>(low) * 1000, x, y, pol});
+    out.push_back(Event{wrap_time(high, std::uint64_t{low} * 1000), x, y, pol});
     ++(pol ? counts_.on : counts_.off);
   }
 }
@@ -463,7 +466,6 @@ void PacketDecoder::decode_libcaer(const EventPacket& p, EventArray& out, bool d
 void PacketDecoder::decode_libcaer_cmp(const EventPacket& p, EventArray& out, bool drop) {
   const std::size_t n = p.events.size() / 2;
   const std::uint8_t* b = p.events.data();
-  const auto base = static_cast<TimeNs>(p.time_base);
   std::uint64_t high = 0, low = 0;
   std::uint16_t x = 0, base_y = 0;
   bool pol = false;
@@ -473,7 +475,7 @@ void PacketDecoder::decode_libcaer_cmp(const EventPacket& p, EventArray& out, bo
       ++counts_.out_of_bounds;
       return;
     }
-    out.push_back(Event{base + static_cast<TimeNs>((high | low) * 1000), ex, ey, epol});
+    out.push_back(Event{wrap_time(p.time_base, (high | low) * 1000), ex, ey, epol});
     ++(epol ? counts_.on : counts_.off);
   };
   for (std::size_t i = 0; i < n; ++i) {

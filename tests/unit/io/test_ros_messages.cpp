@@ -200,6 +200,32 @@ TEST(LibcaerCmp, DecodesAddressesAndVectors) {
   EXPECT_EQ(out[2], (Event{t, 5, 11, false}));
 }
 
+/// A time_base near the end of the 64-bit range (damaged data; found by fuzz_cdr as a signed
+/// overflow): event times wrap as upstream's unsigned arithmetic does, for every encoding.
+TEST(PacketDecoder, TimesNearTheEndOfTheRangeWrap) {
+  const std::uint64_t base = ~std::uint64_t{0} - 999;  // 2^64 - 1000
+  PacketDecoder d;
+  EventArray out;
+  std::vector<std::uint8_t> mono(8);
+  const std::uint64_t m = (1ull << 32) | 2000;  // x 1, 2000 ns after time_base
+  std::memcpy(mono.data(), &m, 8);
+  d.decode(packet(mono, "mono", kT0, base), out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].t_ns, 1000);
+  out.clear();
+  d.decode(packet(words16({0x0000, 0x1002, 0x2001, 0x3001}), "libcaer_cmp", kT0, base), out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].t_ns, 1000);  // 2 us after time_base
+  out.clear();
+  std::vector<std::uint8_t> caer(8);
+  const std::uint32_t data = (1u << 17) | (1u << 2), t_us = 3;
+  std::memcpy(caer.data(), &data, 4);
+  std::memcpy(caer.data() + 4, &t_us, 4);
+  d.decode(packet(caer, "libcaer", kT0, base), out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(out[0].t_ns, 2000);
+}
+
 TEST(PacketDecoder, RejectsUnknownEncodingAndBigEndian) {
   PacketDecoder d;
   EventArray out;
