@@ -39,6 +39,7 @@ nlohmann::json to_json(const io::InputSummary& s) {
   nlohmann::json j;
   j["path"] = s.path;
   j["format"] = s.format;
+  if (!s.storage.empty()) j["storage"] = s.storage;
   j["file_bytes"] = s.file_bytes;
   j["messages"] = s.messages;
   j["t_begin_ns"] = s.t_begin_ns;
@@ -73,12 +74,21 @@ nlohmann::json to_json(const io::InputSummary& s) {
     }
     j["topics"].push_back(o);
   }
+  const io::RecoveryReport& r = s.recovery;
+  j["recovery"] = {{"clean", r.clean()},
+                   {"scanned", r.scanned},
+                   {"truncated", r.truncated},
+                   {"damaged_chunks", r.damaged_chunks},
+                   {"skipped_bytes", r.skipped_bytes},
+                   {"lost_messages", r.lost_messages},
+                   {"recovered_messages", r.recovered_messages},
+                   {"notes", r.notes}};
   return j;
 }
 
 void print_text(const io::InputSummary& s) {
-  std::cout << fmt::format("input:     {} ({}, {} bytes)\n", s.path, s.format,
-                           grouped(s.file_bytes));
+  std::cout << fmt::format("input:     {} ({}{}, {} bytes)\n", s.path, s.format,
+                           s.storage.empty() ? "" : " " + s.storage, grouped(s.file_bytes));
   std::cout << fmt::format("time span: {} .. {} ({:.3f} s)\n", stamp(s.t_begin_ns),
                            stamp(s.t_end_ns), to_seconds(s.t_end_ns - s.t_begin_ns));
   std::cout << fmt::format("messages:  {}\n\n", grouped(s.messages));
@@ -99,6 +109,16 @@ void print_text(const io::InputSummary& s) {
           t.triggers ? ", trigger words " + grouped(t.triggers) : "");
     }
   }
+  const io::RecoveryReport& r = s.recovery;
+  if (!r.clean()) {
+    std::cout << fmt::format(
+        "\nrecovery:  {}{}{} damaged chunks skipped, {} bytes not read, {} messages known lost, {} "
+        "messages recovered from a cut-off chunk\n",
+        r.scanned ? "found by a linear scan; " : "", r.truncated ? "the file is cut off; " : "",
+        grouped(r.damaged_chunks), grouped(r.skipped_bytes), grouped(r.lost_messages),
+        grouped(r.recovered_messages));
+    for (const auto& n : r.notes) std::cout << "    " << n << '\n';
+  }
 }
 
 }  // namespace
@@ -106,17 +126,20 @@ void print_text(const io::InputSummary& s) {
 void add_inspect_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "inspect",
-      "Summarise a recording (ROS1 bag, Event Camera Dataset folder, HDF5 file): topics, types, "
-      "message counts, rates, time span, sensor size and decoded event counts (total, ON, OFF).");
+      "Summarise a recording (ROS1 bag, rosbag2 folder or .mcap / .db3 file, Event Camera Dataset "
+      "folder, HDF5 file): topics, types, message counts, rates, time span, sensor size, decoded "
+      "event counts (total, ON, OFF) and what was damaged or cut off and recovered.");
   auto input = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   auto format = std::make_shared<std::string>("auto");
-  cmd->add_option("input", *input, "Bag file, ECD folder or HDF5 file")->required();
+  cmd->add_option("input", *input, "Bag file, rosbag2 folder or file, ECD folder or HDF5 file")
+      ->required();
   cmd->add_flag("--json", *json, "Print JSON instead of text");
   cmd->add_option("--format", *format, "Input format (default: by content)")
-      ->check(CLI::IsMember({"auto", "rosbag", "ecd", "hdf5"}));
+      ->check(CLI::IsMember({"auto", "rosbag", "rosbag2", "ecd", "hdf5"}));
   cmd->callback([input, json, format] {
     const io::InputSummary s = io::inspect_input(*input, *format);
+    for (const auto& n : s.recovery.notes) std::cerr << "aquaev: warning: " << n << '\n';
     if (*json) {
       std::cout << to_json(s).dump(2) << '\n';
     } else {

@@ -12,6 +12,7 @@
 #include "aquaev/pipeline/run.hpp"
 
 #include "commands.hpp"
+#include "input_warnings.hpp"
 
 namespace aquaev::app {
 
@@ -32,6 +33,7 @@ void run(const RunArgs& a) {
   const StereoRig rig = io::load_kalibr(a.calib, "", config.calibration);
   auto source = io::open_event_source(a.input, config.input);
   const auto info = source->info();
+  warn_about_input(info);
   if (config.backend.use_imu && !info.has_imu) {
     throw InputError(
         fmt::format("'{}' has no IMU topic '{}'; pass --no-imu to run on stereo events only",
@@ -55,6 +57,7 @@ void run(const RunArgs& a) {
   }
   const auto s = pipeline::run_sequence(*source, rig, config, options);
   if (terminal) std::fprintf(stderr, "\n");
+  warn_about_losses(source->stats());
 
   std::cout << fmt::format(
       "frames {} (tracked {}), poses {}, data {:.2f} s, processing {:.2f} s, "
@@ -87,7 +90,8 @@ void add_run_command(CLI::App& app) {
       "frame), OUT/diagnostics.csv (per frame: tau, M(tau), features, matches, triangulated, "
       "keyframe, solve ms, state), OUT/map.ply and OUT/summary.json.");
   auto a = std::make_shared<RunArgs>();
-  cmd->add_option("--input,-i", a->input, "Event input: ROS1 bag, ECD folder or HDF5 file")
+  cmd->add_option("--input,-i", a->input,
+                  "Event input: ROS1 bag, rosbag2 folder or file, ECD folder or HDF5 file")
       ->required();
   cmd->add_option("--calib", a->calib,
                   "Kalibr calibration: a folder with camchain-imucam.yaml [+ imu.yaml] or the "

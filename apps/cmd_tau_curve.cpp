@@ -26,6 +26,7 @@
 #include "aquaev/viz/plot.hpp"
 
 #include "commands.hpp"
+#include "input_warnings.hpp"
 
 namespace aquaev::app {
 namespace {
@@ -58,6 +59,7 @@ class EventFeed {
     }
     source_ = io::open_event_source(a.input, source);
     const auto info = source_->info();
+    warn_about_input(info);
     if (info.width <= 0 || info.height <= 0)
       throw InputError(a.input + ": the input does not state the sensor size");
     if (right_ && !info.has_right) throw InputError(a.input + ": no right camera in the input");
@@ -208,7 +210,7 @@ void add_tau_curve_command(CLI::App& app) {
       "Sweep the time-surface decay tau at given times of an input and write M(tau), entropy, "
       "mean gradient and mean coherence (CSV and the paper's Fig. 2 as PNG) with the BO estimate "
       "marked, plus time-surface images.");
-  cmd->add_option("--input,-i", a->input, "Event input (bag, ECD folder, HDF5)");
+  cmd->add_option("--input,-i", a->input, "Event input (ROS1 bag, rosbag2, ECD folder, HDF5)");
   cmd->add_flag("--simulate", a->simulate,
                 "Use the built-in moving-texture stream instead of --input");
   cmd->add_option("--speed", a->speed, "Texture speed for --simulate [px/ms]")

@@ -21,6 +21,7 @@
 #include "aquaev/representation/time_surface.hpp"
 
 #include "commands.hpp"
+#include "input_warnings.hpp"
 
 namespace aquaev::app {
 namespace {
@@ -63,6 +64,7 @@ void run_tracks(const TracksArgs& a) {
   if (!rig.right) throw InputError("tracks: " + a.calib + " has no second camera");
   auto source = io::open_event_source(a.input, cfg.input);
   const io::SourceInfo info = source->info();
+  warn_about_input(info);
   if (!info.has_right) throw InputError("tracks: " + a.input + " has no right event stream");
   if (info.width > 0 && (info.width != rig.left->width() || info.height != rig.left->height())) {
     throw InputError(fmt::format("tracks: the input is {}x{} but {} says {}x{}", info.width,

@@ -15,7 +15,8 @@ else()
 endif()
 
 # The ROS bag reader (chunk parsing and decompression) on arbitrary files.
-add_executable(fuzz_bag_reader fuzz_bag_reader.cpp "${AQUAEV_SOURCE_DIR}/src/io/bag_reader.cpp")
+add_executable(fuzz_bag_reader fuzz_bag_reader.cpp "${AQUAEV_SOURCE_DIR}/src/io/bag_reader.cpp"
+                               "${AQUAEV_SOURCE_DIR}/src/io/decompress.cpp")
 target_include_directories(fuzz_bag_reader PRIVATE "${AQUAEV_SOURCE_DIR}/include")
 target_link_libraries(fuzz_bag_reader PRIVATE Eigen3::Eigen fmt::fmt)
 target_compile_features(fuzz_bag_reader PRIVATE cxx_std_20)

@@ -12,6 +12,14 @@ set(AQUAEV_IO_SOURCES
   bag_writer.cpp
   bag_reader.cpp
   rosbag_source.cpp
+  topic_source.cpp
+  decompress.cpp
+  cdr.cpp
+  mcap_reader.cpp
+  rosbag2_reader.cpp
+  rosbag2_sqlite.cpp
+  rosbag2_source.cpp
+  rosbag2_writer.cpp
 )
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/kalibr.cpp")
   list(APPEND AQUAEV_IO_SOURCES kalibr.cpp)
@@ -39,20 +47,41 @@ if(AQUAEV_IO_HDF5)
 endif()
 target_compile_definitions(aquaev_io PUBLIC AQUAEV_HAVE_HDF5=${AQUAEV_IO_HDF5})
 
-# Chunk decompression for the bag reader (Debian: libbz2-dev, liblz4-dev).
-find_package(BZip2 QUIET)
-find_path(AQUAEV_LZ4_INCLUDE_DIR lz4frame.h)
-find_library(AQUAEV_LZ4_LIBRARY lz4)
-if(BZip2_FOUND)
-  target_link_libraries(aquaev_io PRIVATE BZip2::BZip2)
-  set_property(SOURCE bag_reader.cpp APPEND PROPERTY COMPILE_DEFINITIONS AQUAEV_IO_BZ2=1)
-else()
-  message(STATUS "AquaEV: libbz2 not found: bz2-compressed bag chunks are an error")
-endif()
-if(AQUAEV_LZ4_INCLUDE_DIR AND AQUAEV_LZ4_LIBRARY)
-  target_include_directories(aquaev_io SYSTEM PRIVATE "${AQUAEV_LZ4_INCLUDE_DIR}")
-  target_link_libraries(aquaev_io PRIVATE "${AQUAEV_LZ4_LIBRARY}")
-  set_property(SOURCE bag_reader.cpp APPEND PROPERTY COMPILE_DEFINITIONS AQUAEV_IO_LZ4=1)
-else()
-  message(STATUS "AquaEV: liblz4 not found: lz4-compressed bag chunks are an error")
-endif()
+# Chunk decompression for the bag and MCAP readers (Debian: libbz2-dev, liblz4-dev, libzstd-dev)
+# and rosbag2 SQLite storage (libsqlite3-dev), each optional: without one, input that needs it is
+# an InputError that names the library. aquaev_io_codecs() is reused by fuzz/CMakeLists.txt.
+function(aquaev_io_codecs target scope)
+  find_package(BZip2 QUIET)
+  find_path(AQUAEV_LZ4_INCLUDE_DIR lz4frame.h)
+  find_library(AQUAEV_LZ4_LIBRARY lz4)
+  find_path(AQUAEV_ZSTD_INCLUDE_DIR zstd.h)
+  find_library(AQUAEV_ZSTD_LIBRARY zstd)
+  find_package(SQLite3 QUIET)
+  if(BZip2_FOUND)
+    target_link_libraries(${target} ${scope} BZip2::BZip2)
+    target_compile_definitions(${target} PRIVATE AQUAEV_IO_BZ2=1)
+  else()
+    message(STATUS "AquaEV: libbz2 not found: bz2-compressed bag chunks are an error")
+  endif()
+  if(AQUAEV_LZ4_INCLUDE_DIR AND AQUAEV_LZ4_LIBRARY)
+    target_include_directories(${target} SYSTEM PRIVATE "${AQUAEV_LZ4_INCLUDE_DIR}")
+    target_link_libraries(${target} ${scope} "${AQUAEV_LZ4_LIBRARY}")
+    target_compile_definitions(${target} PRIVATE AQUAEV_IO_LZ4=1)
+  else()
+    message(STATUS "AquaEV: liblz4 not found: lz4-compressed chunks are an error")
+  endif()
+  if(AQUAEV_ZSTD_INCLUDE_DIR AND AQUAEV_ZSTD_LIBRARY)
+    target_include_directories(${target} SYSTEM PRIVATE "${AQUAEV_ZSTD_INCLUDE_DIR}")
+    target_link_libraries(${target} ${scope} "${AQUAEV_ZSTD_LIBRARY}")
+    target_compile_definitions(${target} PRIVATE AQUAEV_IO_ZSTD=1)
+  else()
+    message(STATUS "AquaEV: libzstd not found: zstd-compressed chunks and messages are an error")
+  endif()
+  if(SQLite3_FOUND)
+    target_link_libraries(${target} ${scope} SQLite::SQLite3)
+    target_compile_definitions(${target} PRIVATE AQUAEV_IO_SQLITE=1)
+  else()
+    message(STATUS "AquaEV: libsqlite3 not found: rosbag2 .db3 storage is an error")
+  endif()
+endfunction()
+aquaev_io_codecs(aquaev_io PRIVATE)

@@ -3,29 +3,25 @@
 /// list of <u32 field_len><name>=<value>; field "op" says the record type. Everything is little
 /// endian. This reader uses BAG_HEADER (0x03), CHUNK (0x05), CHUNK_INFO (0x06), CONNECTION
 /// (0x07) and the MESSAGE_DATA records (0x02) inside chunks, and skips INDEX_DATA (0x04).
+/// Without a usable index it scans the records from the start: CHUNK records (and the CONNECTION
+/// records inside them), resynchronising on the next CHUNK record header after damaged bytes.
 
 #include "aquaev/io/bag_reader.hpp"
 
 #include <algorithm>
-#include <cerrno>
 #include <cstring>
+#include <limits>
 #include <optional>
 #include <string_view>
 
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
-#if AQUAEV_IO_BZ2
-#include <bzlib.h>
-#endif
-#if AQUAEV_IO_LZ4
-#include <lz4frame.h>
-#endif
 
 #include "aquaev/core/error.hpp"
 #include "aquaev/core/time.hpp"
+
+#include "chunk_merge.hpp"
+#include "decompress.hpp"
+#include "posix_file.hpp"
 
 namespace aquaev::io {
 
@@ -40,6 +36,9 @@ constexpr std::uint32_t kMaxHeaderBytes = 16u << 20;
 /// Format sanity bound on one decompressed chunk (rosbag writes 768 kB chunks; a chunk holds at
 /// least one whole message). A larger size field is corruption.
 constexpr std::uint64_t kMaxChunkBytes = 1ull << 30;
+/// ChunkRef::flags: the file ends inside this chunk; ChunkRef::len is the data bytes present.
+constexpr std::uint32_t kCutChunk = 1;
+constexpr std::uint64_t kNotFound = std::numeric_limits<std::uint64_t>::max();
 
 std::uint32_t u32(const std::uint8_t* p) {
   std::uint32_t v;
@@ -113,155 +112,421 @@ Record record_in(std::span<const std::uint8_t> buf, std::size_t at) {
   return r;
 }
 
-}  // namespace
-
-/// One chunk being merged: its decompressed bytes and its selected messages in time order.
-struct BagReader::Open {
-  struct Entry {
-    TimeNs t;
-    std::uint32_t conn, off, len;
-  };
-  std::vector<std::uint8_t> buf;
-  std::vector<Entry> entries;
-  std::size_t next = 0;
-  std::size_t seq = 0;  // position in chunks_ (ties in file order)
-  [[nodiscard]] TimeNs t() const { return entries[next].t; }
+/// A record's framing in the file.
+struct FileRecord {
+  std::uint64_t data_at = 0;
+  std::uint32_t data_len = 0;
+  [[nodiscard]] std::uint64_t end() const { return data_at + data_len; }
 };
 
-namespace {
-/// Heap order: the smallest (time, seq) on top.
-bool later(const std::unique_ptr<BagReader::Open>& a, const std::unique_ptr<BagReader::Open>& b) {
-  return a->t() != b->t() ? a->t() > b->t() : a->seq > b->seq;
+/// Reads the framing of the record at `off` and its header into `header`. Throws when the header
+/// does not fit the file; the data may run past the end (the caller checks end()).
+FileRecord read_record_header(const detail::PosixFile& f, std::uint64_t off,
+                              std::vector<std::uint8_t>& header) {
+  std::uint8_t len[4];
+  if (f.size() < off || f.size() - off < 8)
+    throw std::runtime_error(fmt::format("the file ends inside the record at byte {}", off));
+  f.read_at(off, len, 4);
+  const std::uint32_t hl = u32(len);
+  if (hl > kMaxHeaderBytes || off + 8 + hl > f.size())
+    throw std::runtime_error(fmt::format("record at byte {} has a bad header length {}", off, hl));
+  header.resize(hl);
+  f.read_at(off + 4, header.data(), hl);
+  f.read_at(off + 4 + hl, len, 4);
+  return {off + 8 + hl, u32(len)};
 }
 
-/// Reads exactly n bytes at off or throws (a short read means the file ends there).
-void read_at(int fd, std::uint64_t off, void* dst, std::size_t n) {
-  auto* p = static_cast<std::uint8_t*>(dst);
-  while (n > 0) {
-    const ssize_t got = ::pread(fd, p, n, static_cast<off_t>(off));
-    if (got < 0 && errno == EINTR) continue;
-    if (got < 0) throw std::runtime_error(fmt::format("read error: {}", std::strerror(errno)));
-    if (got == 0)
-      throw std::runtime_error(fmt::format("file ends inside a record at byte {}", off));
-    p += got;
-    off += static_cast<std::uint64_t>(got);
-    n -= static_cast<std::size_t>(got);
+/// As read_record_header, but the data must lie inside the file.
+FileRecord read_whole_record_header(const detail::PosixFile& f, std::uint64_t off,
+                                    std::vector<std::uint8_t>& header) {
+  const FileRecord r = read_record_header(f, off, header);
+  if (r.end() > f.size())
+    throw std::runtime_error(
+        fmt::format("record at byte {} runs past the end of the file (truncated?)", off));
+  return r;
+}
+
+/// True when `header` is a complete, well-formed CHUNK record header.
+bool is_chunk_header(std::span<const std::uint8_t> header) {
+  try {
+    for (std::size_t at = 0; at < header.size();) {  // every field well-formed
+      if (header.size() - at < 4) return false;
+      const std::uint32_t len = u32(header.data() + at);
+      at += 4;
+      if (len > header.size() - at || std::memchr(header.data() + at, '=', len) == nullptr)
+        return false;
+      at += len;
+    }
+    return op_of(header) == kOpChunk && field(header, "compression") &&
+           field(header, "size").value_or(std::span<const std::uint8_t>{}).size() == 4;
+  } catch (const std::exception&) {
+    return false;
   }
 }
 
-/// Reads the record at `off` of the file: its header into `header`, the data length into
-/// `data_len`; returns the offset of its data.
-std::uint64_t read_record_header(int fd, std::uint64_t off, std::uint64_t file_size,
-                                 std::vector<std::uint8_t>& header, std::uint32_t& data_len) {
-  std::uint8_t len[4];
-  read_at(fd, off, len, 4);
-  const std::uint32_t hl = u32(len);
-  if (hl > kMaxHeaderBytes || off + 8 + hl > file_size)
-    throw std::runtime_error(fmt::format("record at byte {} has a bad header length {}", off, hl));
-  header.resize(hl);
-  read_at(fd, off + 4, header.data(), hl);
-  read_at(fd, off + 4 + hl, len, 4);
-  data_len = u32(len);
-  const std::uint64_t data_at = off + 8 + hl;
-  if (data_at + data_len > file_size)
-    throw std::runtime_error(
-        fmt::format("record at byte {} runs past the end of the file (truncated?)", off));
-  return data_at;
-}
 }  // namespace
 
 BagReader::BagReader(const std::string& path) : path_(path) {
-  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd_ < 0) throw InputError(fmt::format("{}: cannot open ({})", path, std::strerror(errno)));
+  file_ = std::make_unique<detail::PosixFile>(path);
+  file_size_ = file_->size();
+  std::vector<detail::ChunkRef> chunks;
   try {
-    struct stat st {};
-    if (::fstat(fd_, &st) != 0 || !S_ISREG(st.st_mode))
-      throw InputError(fmt::format("{}: not a regular file", path));
-    file_size_ = static_cast<std::uint64_t>(st.st_size);
-    ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
     char magic[kMagicBytes];
     if (file_size_ < kMagicBytes)
       throw InputError(fmt::format("{}: not a ROS1 bag (too short)", path));
-    read_at(fd_, 0, magic, kMagicBytes);
+    file_->read_at(0, magic, kMagicBytes);
     if (std::memcmp(magic, "#ROSBAG V2.0\n", kMagicBytes) != 0)
       throw InputError(fmt::format("{}: not a ROS bag v2.0", path));
     std::vector<std::uint8_t> header;
-    std::uint32_t data_len = 0;
-    read_record_header(fd_, kMagicBytes, file_size_, header, data_len);
+    FileRecord bag_header;
+    try {
+      bag_header = read_whole_record_header(*file_, kMagicBytes, header);
+    } catch (const std::exception& e) {
+      throw InputError(
+          fmt::format("{}: the bag is cut off inside its header record ({}): it holds no data",
+                      path, e.what()));
+    }
     if (op_of(header) != kOpBagHeader)
       throw std::runtime_error("the first record is not the bag header");
     const std::uint64_t index_pos = u64(need(header, "index_pos", 8).data());
     const std::uint32_t conn_count = u32(need(header, "conn_count", 4).data());
     const std::uint32_t chunk_count = u32(need(header, "chunk_count", 4).data());
+    bool indexed = false;
     if (index_pos == 0 || index_pos >= file_size_) {
-      throw InputError(fmt::format(
-          "{}: the bag has no index (truncated or not closed: index at byte {}, file has {} "
-          "bytes); `rosbag reindex` may repair it",
-          path, index_pos, file_size_));
+      recovery_.note(fmt::format(
+          "no index (the bag was not closed or is cut off: index at byte {}, the file has {} "
+          "bytes): read by scanning its chunks",
+          index_pos, file_size_));
+    } else {
+      try {
+        read_index(index_pos, conn_count, chunk_count, chunks);
+        indexed = true;
+      } catch (const std::exception& e) {
+        recovery_.note(
+            fmt::format("the index at byte {} is damaged ({}): read by scanning the chunks",
+                        index_pos, e.what()));
+        connections_.clear();
+        chunks.clear();
+      }
     }
-    read_index(index_pos, conn_count, chunk_count);
+    if (!indexed) {
+      recovery_.scanned = true;
+      begin_ns_ = end_ns_ = 0;
+      scan(bag_header.end(), chunks);
+    }
   } catch (const InputError&) {
-    ::close(fd_);
     throw;
   } catch (const std::exception& e) {
-    ::close(fd_);
     throw InputError(fmt::format("{}: not a readable ROS1 bag ({})", path, e.what()));
   }
+  merge_ = std::make_unique<detail::ChunkMerge>(std::move(chunks));
 }
 
-BagReader::~BagReader() {
-  if (fd_ >= 0) ::close(fd_);
+BagReader::~BagReader() = default;
+
+BagReader::BagReader(const BagReader& o, CloneTag)
+    : path_(o.path_),
+      file_(std::make_unique<detail::PosixFile>(o.path_)),
+      file_size_(o.file_size_),
+      connections_(o.connections_),
+      merge_(std::make_unique<detail::ChunkMerge>(o.merge_->chunks())),
+      begin_ns_(o.begin_ns_),
+      end_ns_(o.end_ns_),
+      recovery_(o.recovery_) {}
+
+std::unique_ptr<BagReader> BagReader::clone() const {
+  return std::unique_ptr<BagReader>(new BagReader(*this, CloneTag{}));
+}
+
+std::size_t BagReader::chunk_count() const { return merge_->chunks().size(); }
+std::size_t BagReader::max_open_chunks() const { return merge_->max_open(); }
+
+void BagReader::add_connection(std::span<const std::uint8_t> header,
+                               std::span<const std::uint8_t> data) {
+  BagConnection c;
+  c.id = u32(need(header, "conn", 4).data());
+  c.topic = text(need(header, "topic"));
+  c.type = text(need(data, "type"));
+  c.md5 = text(need(data, "md5sum"));
+  connections_.emplace(c.id, std::move(c));
 }
 
 void BagReader::read_index(std::uint64_t index_pos, std::uint32_t conn_count,
-                           std::uint32_t chunk_count) {
+                           std::uint32_t chunk_count, std::vector<detail::ChunkRef>& chunks) {
   std::vector<std::uint8_t> header, data;
-  std::uint32_t data_len = 0;
   std::uint32_t conns_seen = 0;
   bool any_time = false;
   for (std::uint64_t off = index_pos; off < file_size_;) {
-    const std::uint64_t data_at = read_record_header(fd_, off, file_size_, header, data_len);
-    if (data_len > kMaxHeaderBytes)
+    const FileRecord r = read_whole_record_header(*file_, off, header);
+    if (r.data_len > kMaxHeaderBytes)
       throw std::runtime_error(fmt::format("index record at byte {} is too long", off));
-    data.resize(data_len);
-    read_at(fd_, data_at, data.data(), data_len);
+    data.resize(r.data_len);
+    file_->read_at(r.data_at, data.data(), r.data_len);
     const std::uint8_t op = op_of(header);
     if (op == kOpConnection) {
-      BagConnection c;
-      c.id = u32(need(header, "conn", 4).data());
-      c.topic = text(need(header, "topic"));
-      c.type = text(need(data, "type"));
-      c.md5 = text(need(data, "md5sum"));
-      connections_[c.id] = c;
+      add_connection(header, data);
       ++conns_seen;
     } else if (op == kOpChunkInfo) {
       const std::uint32_t n = u32(need(header, "count", 4).data());
       if (data.size() / 8 < n) throw std::runtime_error("chunk info shorter than its count");
-      Chunk c{u64(need(header, "chunk_pos", 8).data()),
-              ros_time(need(header, "start_time", 8).data()),
-              ros_time(need(header, "end_time", 8).data())};
+      detail::ChunkRef c;
+      c.pos = u64(need(header, "chunk_pos", 8).data());
+      c.start = ros_time(need(header, "start_time", 8).data());
+      c.end = ros_time(need(header, "end_time", 8).data());
       if (c.pos < kMagicBytes || c.pos >= index_pos)
         throw std::runtime_error(fmt::format("chunk info points at byte {}", c.pos));
       for (std::uint32_t i = 0; i < n; ++i) {
+        const std::uint32_t count = u32(data.data() + 8 * i + 4);
+        c.messages += count;
         auto it = connections_.find(u32(data.data() + 8 * i));
-        if (it != connections_.end()) it->second.messages += u32(data.data() + 8 * i + 4);
+        if (it != connections_.end()) it->second.messages += count;
       }
       begin_ns_ = any_time ? std::min(begin_ns_, c.start) : c.start;
       end_ns_ = any_time ? std::max(end_ns_, c.end) : c.end;
       any_time = true;
-      chunks_.push_back(c);
+      chunks.push_back(c);
     }
-    off = data_at + data_len;
+    off = r.end();
   }
-  if (conns_seen < conn_count || chunks_.size() < chunk_count) {
-    throw InputError(fmt::format(
-        "{}: the index lists {} of {} connections and {} of {} chunks (truncated?); `rosbag "
-        "reindex` may repair it",
-        path_, conns_seen, conn_count, chunks_.size(), chunk_count));
+  if (conns_seen < conn_count || chunks.size() < chunk_count) {
+    throw std::runtime_error(fmt::format("it lists {} of {} connections and {} of {} chunks",
+                                         conns_seen, conn_count, chunks.size(), chunk_count));
   }
-  std::stable_sort(chunks_.begin(), chunks_.end(), [](const Chunk& a, const Chunk& b) {
-    return a.start != b.start ? a.start < b.start : a.pos < b.pos;
-  });
+}
+
+std::uint64_t BagReader::find_chunk_record(std::uint64_t from) const {
+  // A chunk header holds the field "op=\x05" (length 4); its record starts a few bytes earlier:
+  // <u32 header_len> then the fields. Candidates are checked in memory (a block of the file with
+  // kBack bytes before it), the rare long header through the file.
+  static constexpr std::uint8_t kOpField[8] = {4, 0, 0, 0, 'o', 'p', '=', kOpChunk};
+  constexpr std::size_t kBlock = 1 << 20, kBack = 256;
+  std::vector<std::uint8_t> block, header;
+  for (std::uint64_t pos = from; pos < file_size_; pos += kBlock) {
+    const std::uint64_t lo = pos - std::min<std::uint64_t>(kBack, pos - from);
+    const auto n = static_cast<std::size_t>(
+        std::min<std::uint64_t>(pos + kBlock + sizeof kOpField, file_size_) - lo);
+    block.resize(n);
+    file_->read_at(lo, block.data(), n);
+    const auto first = block.begin() + static_cast<std::ptrdiff_t>(pos - lo);
+    for (auto it = first;; ++it) {
+      it = std::search(it, block.end(), std::begin(kOpField), std::end(kOpField));
+      if (it == block.end()) break;
+      const auto hit = static_cast<std::size_t>(it - block.begin());
+      if (lo + hit >= pos + kBlock) break;  // the next block finds it
+      for (std::size_t p = hit >= 4 ? hit - 4 : 0;; --p) {
+        const std::uint32_t hl = p + 4 <= n ? u32(block.data() + p) : 0;
+        if (lo + p >= from && hl >= 12 && hl <= kMaxHeaderBytes &&
+            p + 4 + hl >= hit + sizeof kOpField) {
+          bool ok = false;
+          if (p + 4 + hl <= n) {
+            ok = is_chunk_header(std::span<const std::uint8_t>(block.data() + p + 4, hl));
+          } else {
+            try {
+              read_record_header(*file_, lo + p, header);
+              ok = is_chunk_header(header);
+            } catch (const std::exception&) {
+            }
+          }
+          if (ok && lo + p + 8 + hl <= file_size_) return lo + p;
+        }
+        if (p == 0 || p + kBack <= hit || lo + p <= from) break;
+      }
+    }
+  }
+  return kNotFound;
+}
+
+void BagReader::scan(std::uint64_t from, std::vector<detail::ChunkRef>& chunks) {
+  std::vector<std::uint8_t> header;
+  detail::Bytes buf;
+  std::map<std::uint32_t, std::uint64_t> counts;
+  bool any_time = false;
+  std::uint64_t off = from;
+  const auto resync = [&](std::uint64_t bad, const std::string& why) {
+    const std::uint64_t next = find_chunk_record(bad + 1);
+    const std::uint64_t until = next == kNotFound ? file_size_ : next;
+    recovery_.skipped_bytes += until - bad;
+    ++recovery_.damaged_chunks;
+    recovery_.note(fmt::format("bytes {}..{} are unreadable ({}): skipped", bad, until, why));
+    return until;
+  };
+  while (off < file_size_) {
+    FileRecord r;
+    std::uint8_t op = 0;
+    try {
+      r = read_record_header(*file_, off, header);
+      op = op_of(header);
+    } catch (const std::exception& e) {
+      const std::uint64_t next = find_chunk_record(off + 1);
+      if (next == kNotFound && file_size_ - off < 8 + kMaxHeaderBytes) {
+        // Most likely the file ends inside this record's header: a cut, not damage.
+        recovery_.truncated = true;
+        recovery_.skipped_bytes += file_size_ - off;
+        recovery_.note(fmt::format("the file ends inside the record at byte {} ({} bytes)", off,
+                                   file_size_ - off));
+        break;
+      }
+      off = resync(off, e.what());
+      continue;
+    }
+    const bool cut = r.end() > file_size_;
+    if (op == kOpChunk) {
+      detail::ChunkRef c;
+      c.pos = off;
+      if (cut) {
+        c.flags = kCutChunk;
+        c.len = file_size_ - r.data_at;
+      }
+      try {
+        const std::size_t n = read_chunk(c, buf);
+        const std::span<const std::uint8_t> all(buf.data(), n);
+        bool any = false;
+        for (std::size_t at = 0; at < n;) {
+          Record rec;
+          try {
+            rec = record_in(all, at);
+          } catch (const std::exception&) {
+            if (cut) break;  // the last complete record before the cut
+            throw;
+          }
+          const std::uint8_t rop = op_of(rec.header);
+          if (rop == kOpConnection) {
+            add_connection(rec.header, rec.data);
+          } else if (rop == kOpMessage) {
+            const TimeNs t = ros_time(need(rec.header, "time", 8).data());
+            ++counts[u32(need(rec.header, "conn", 4).data())];
+            c.start = any ? std::min(c.start, t) : t;
+            c.end = any ? std::max(c.end, t) : t;
+            any = true;
+            ++c.messages;
+          }
+          at = rec.end;
+        }
+        if (any) {
+          begin_ns_ = any_time ? std::min(begin_ns_, c.start) : c.start;
+          end_ns_ = any_time ? std::max(end_ns_, c.end) : c.end;
+          any_time = true;
+          chunks.push_back(c);
+        }
+        if (cut) {
+          recovery_.truncated = true;
+          recovery_.recovered_messages += c.messages;
+          recovery_.note(fmt::format(
+              "the file ends inside the chunk at byte {} ({} of its {} bytes are there): {} "
+              "messages recovered from it",
+              off, c.len, r.data_len, c.messages));
+          break;
+        }
+      } catch (const std::exception& e) {
+        if (cut) {
+          recovery_.truncated = true;
+          recovery_.skipped_bytes += file_size_ - off;
+          recovery_.note(fmt::format(
+              "the file ends inside the chunk at byte {} ({}): nothing recovered from it", off,
+              e.what()));
+          break;
+        }
+        off = resync(off, fmt::format("chunk: {}", e.what()));
+        continue;
+      }
+    } else if (cut) {
+      recovery_.truncated = true;
+      recovery_.skipped_bytes += file_size_ - off;
+      recovery_.note(fmt::format("the file ends inside a record (op {}) at byte {}", op, off));
+      break;
+    } else if (op == kOpConnection) {
+      try {
+        buf.resize(r.data_len);
+        file_->read_at(r.data_at, buf.data(), r.data_len);
+        add_connection(header, std::span<const std::uint8_t>(buf.data(), r.data_len));
+      } catch (const std::exception& e) {
+        off = resync(off, fmt::format("connection record: {}", e.what()));
+        continue;
+      }
+    }
+    off = r.end();
+  }
+  for (auto& [id, c] : connections_) {
+    auto it = counts.find(id);
+    c.messages = it == counts.end() ? 0 : it->second;
+  }
+}
+
+std::size_t BagReader::read_chunk(const detail::ChunkRef& c, detail::Bytes& buf) {
+  std::vector<std::uint8_t> header;
+  const bool cut = (c.flags & kCutChunk) != 0;
+  const FileRecord r = cut ? read_record_header(*file_, c.pos, header)
+                           : read_whole_record_header(*file_, c.pos, header);
+  if (op_of(header) != kOpChunk) throw std::runtime_error("not a chunk record");
+  const std::string compression = text(need(header, "compression"));
+  const std::uint32_t size = u32(need(header, "size", 4).data());
+  if (size > kMaxChunkBytes)
+    throw std::runtime_error(fmt::format("chunk size {} is implausible", size));
+  const std::size_t avail = cut ? static_cast<std::size_t>(c.len) : r.data_len;
+  if (compression == "none") {
+    if (size != r.data_len)
+      throw std::runtime_error("uncompressed chunk whose size differs from its data");
+    buf.resize(avail);
+    file_->read_at(r.data_at, buf.data(), avail);
+    return avail;
+  }
+  if (!detail::codec_available(compression) && compression != "bz2" && compression != "lz4")
+    throw std::runtime_error(fmt::format("unknown chunk compression '{}'", compression));
+  compressed_.resize(avail);
+  file_->read_at(r.data_at, compressed_.data(), avail);
+  return detail::decompress(compression, compressed_, buf, size, cut);
+}
+
+void BagReader::load(const detail::ChunkRef& c, detail::LoadedChunk& out) {
+  std::uint64_t found = 0, unknown = 0, odd = 0;
+  try {
+    const std::size_t n = read_chunk(c, out.buf);
+    const std::span<const std::uint8_t> all(out.buf.data(), n);
+    for (std::size_t at = 0; at < n;) {
+      Record r;
+      try {
+        r = record_in(all, at);
+      } catch (const std::exception&) {
+        if ((c.flags & kCutChunk) != 0) break;
+        throw;
+      }
+      const std::uint8_t op = op_of(r.header);
+      if (op == kOpMessage) {
+        ++found;
+        const std::uint32_t conn = u32(need(r.header, "conn", 4).data());
+        if (connections_.count(conn) == 0) {
+          ++unknown;
+        } else if (select_all_ || std::binary_search(selected_.begin(), selected_.end(), conn)) {
+          out.entries.push_back({ros_time(need(r.header, "time", 8).data()), conn,
+                                 static_cast<std::uint32_t>(r.data.data() - all.data()),
+                                 static_cast<std::uint32_t>(r.data.size())});
+        }
+      } else if (op != kOpConnection) {
+        ++odd;
+      }
+      at = r.end;
+    }
+  } catch (const std::exception& e) {
+    out.entries.clear();
+    ++recovery_.damaged_chunks;
+    recovery_.lost_messages += c.messages;
+    recovery_.note(fmt::format(
+        "chunk at byte {} is damaged ({}): skipped{}", c.pos, e.what(),
+        c.messages > 0 ? fmt::format(", {} messages lost", c.messages) : std::string()));
+    return;
+  }
+  // Without checksums, damage inside a chunk that still parses shows as messages of unknown
+  // connections, records of unexpected kinds, or fewer messages than the index lists.
+  const std::uint64_t missing =
+      (c.flags & kCutChunk) == 0 && c.messages > found ? c.messages - found : 0;
+  const std::uint64_t lost = unknown + std::max(odd, missing);
+  if (lost > 0) {
+    recovery_.lost_messages += lost;
+    recovery_.note(fmt::format(
+        "chunk at byte {}: {} messages of unknown connections, {} records of unexpected kinds, "
+        "{} of the {} messages its index lists missing: {} messages counted lost",
+        c.pos, unknown, odd, missing, c.messages, lost));
+  }
 }
 
 void BagReader::select(const std::vector<std::uint32_t>& conns) {
@@ -270,120 +535,15 @@ void BagReader::select(const std::vector<std::uint32_t>& conns) {
   std::sort(selected_.begin(), selected_.end());
 }
 
-std::unique_ptr<BagReader::Open> BagReader::open_chunk(const Chunk& c) {
-  auto o = std::make_unique<Open>();
-  if (!spare_.empty()) {
-    o->buf = std::move(spare_.back());
-    spare_.pop_back();
-  }
-  try {
-    std::vector<std::uint8_t> header;
-    std::uint32_t data_len = 0;
-    const std::uint64_t data_at = read_record_header(fd_, c.pos, file_size_, header, data_len);
-    if (op_of(header) != kOpChunk) throw std::runtime_error("not a chunk record");
-    const std::string compression = text(need(header, "compression"));
-    const std::uint32_t size = u32(need(header, "size", 4).data());
-    if (size > kMaxChunkBytes)
-      throw std::runtime_error(fmt::format("chunk size {} is implausible", size));
-    if (compression == "none") {
-      if (size != data_len)
-        throw std::runtime_error("uncompressed chunk whose size differs from its data");
-      o->buf.resize(size);
-      read_at(fd_, data_at, o->buf.data(), size);
-    } else {
-      compressed_.resize(data_len);
-      read_at(fd_, data_at, compressed_.data(), data_len);
-      o->buf.resize(size);
-      if (compression == "bz2") {
-#if AQUAEV_IO_BZ2
-        unsigned int got = size;
-        const int rc =
-            BZ2_bzBuffToBuffDecompress(reinterpret_cast<char*>(o->buf.data()), &got,
-                                       reinterpret_cast<char*>(compressed_.data()), data_len, 0, 0);
-        if (rc != BZ_OK || got != size)
-          throw std::runtime_error(fmt::format("bz2 chunk does not decompress (code {})", rc));
-#else
-        throw std::runtime_error("bz2-compressed chunk, but AquaEV was built without libbz2");
-#endif
-      } else if (compression == "lz4") {
-#if AQUAEV_IO_LZ4
-        LZ4F_dctx* ctx = nullptr;
-        if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)))
-          throw std::runtime_error("cannot create an LZ4 context");
-        std::size_t src = 0, dst = 0, hint = 1;
-        while (hint != 0) {
-          std::size_t dst_n = size - dst, src_n = data_len - src;
-          hint = LZ4F_decompress(ctx, o->buf.data() + dst, &dst_n, compressed_.data() + src, &src_n,
-                                 nullptr);
-          if (LZ4F_isError(hint) || (hint != 0 && dst_n == 0 && src_n == 0)) {
-            LZ4F_freeDecompressionContext(ctx);
-            throw std::runtime_error(
-                fmt::format("lz4 chunk does not decompress ({})",
-                            LZ4F_isError(hint) ? LZ4F_getErrorName(hint) : "data cut off"));
-          }
-          src += src_n;
-          dst += dst_n;
-        }
-        LZ4F_freeDecompressionContext(ctx);
-        if (dst != size) throw std::runtime_error("lz4 chunk decompresses to the wrong size");
-#else
-        throw std::runtime_error("lz4-compressed chunk, but AquaEV was built without liblz4");
-#endif
-      } else {
-        throw std::runtime_error(fmt::format("unknown chunk compression '{}'", compression));
-      }
-    }
-    // The chunk's records: CONNECTION copies (known from the index) and MESSAGE_DATA.
-    const std::span<const std::uint8_t> all(o->buf);
-    for (std::size_t at = 0; at < all.size();) {
-      const Record r = record_in(all, at);
-      if (op_of(r.header) == kOpMessage) {
-        const std::uint32_t conn = u32(need(r.header, "conn", 4).data());
-        if (select_all_ ? connections_.count(conn) != 0
-                        : std::binary_search(selected_.begin(), selected_.end(), conn)) {
-          o->entries.push_back({ros_time(need(r.header, "time", 8).data()), conn,
-                                static_cast<std::uint32_t>(r.data.data() - all.data()),
-                                static_cast<std::uint32_t>(r.data.size())});
-        }
-      }
-      at = r.end;
-    }
-  } catch (const std::exception& e) {
-    throw InputError(fmt::format("{}: chunk at byte {}: {}", path_, c.pos, e.what()));
-  }
-  const auto by_time = [](const Open::Entry& a, const Open::Entry& b) { return a.t < b.t; };
-  if (!std::is_sorted(o->entries.begin(), o->entries.end(), by_time))
-    std::stable_sort(o->entries.begin(), o->entries.end(), by_time);
-  return o;
-}
-
 bool BagReader::next(BagMessage& out) {
-  // The chunk that held the previous message stays alive until now (out.data pointed into it).
-  if (!open_.empty() && open_.back()->next == open_.back()->entries.size()) {
-    if (spare_.size() < 2) spare_.push_back(std::move(open_.back()->buf));
-    open_.pop_back();
-  }
-  // Open every chunk that starts at or before the earliest pending message.
-  while (next_chunk_ < chunks_.size() &&
-         (open_.empty() || chunks_[next_chunk_].start <= open_.front()->t())) {
-    auto o = open_chunk(chunks_[next_chunk_]);
-    o->seq = next_chunk_++;
-    if (o->entries.empty()) {
-      if (spare_.size() < 2) spare_.push_back(std::move(o->buf));
-      continue;
-    }
-    open_.push_back(std::move(o));
-    std::push_heap(open_.begin(), open_.end(), later);
-    max_open_ = std::max(max_open_, open_.size());
-  }
-  if (open_.empty()) return false;
-  std::pop_heap(open_.begin(), open_.end(), later);
-  Open& o = *open_.back();
-  const Open::Entry& e = o.entries[o.next++];
+  detail::LoadedChunk::Entry e{};
+  std::span<const std::uint8_t> data;
+  if (!merge_->next([this](const detail::ChunkRef& c, detail::LoadedChunk& l) { load(c, l); }, e,
+                    data))
+    return false;
   out.conn = e.conn;
   out.t_ns = e.t;
-  out.data = std::span<const std::uint8_t>(o.buf.data() + e.off, e.len);
-  if (o.next < o.entries.size()) std::push_heap(open_.begin(), open_.end(), later);
+  out.data = data;
   return true;
 }
 

@@ -24,6 +24,17 @@ bool ecd_folder(const fs::path& p) {
   return fs::is_regular_file(p / "events.txt") || (fs::is_regular_file(p / "left" / "events.txt"));
 }
 
+/// A rosbag2 folder: metadata.yaml, or (a recording never closed) .mcap / .db3 files.
+bool rosbag2_folder(const fs::path& p) {
+  std::error_code ec;
+  if (fs::is_regular_file(p / "metadata.yaml", ec)) return true;
+  for (const auto& e : fs::directory_iterator(p, ec)) {
+    const auto ext = e.path().extension();
+    if (ext == ".mcap" || ext == ".db3") return true;
+  }
+  return false;
+}
+
 [[noreturn, maybe_unused]] void not_built(const std::string& path, const char* what) {
   throw InputError(
       fmt::format("{}: {} input needs AquaEV built with {} support", path, what, what));
@@ -36,26 +47,31 @@ std::string detect_format(const std::string& path) {
   std::error_code ec;
   if (fs::is_directory(p, ec)) {
     if (ecd_folder(p)) return "ecd";
+    if (rosbag2_folder(p)) return "rosbag2";
     throw InputError(fmt::format(
-        "{}: a folder without events.txt (nor left/events.txt): not an Event Camera Dataset "
-        "folder",
+        "{}: a folder without events.txt (nor left/events.txt) and without metadata.yaml / "
+        ".mcap / .db3 files: neither an Event Camera Dataset folder nor a rosbag2 folder",
         path));
   }
   if (!fs::is_regular_file(p, ec))
     throw InputError(fmt::format("{}: no such file or folder", path));
   std::ifstream in(path, std::ios::binary);
-  std::array<char, 13> head{};
+  if (p.filename() == "metadata.yaml") return "rosbag2";
+  std::array<char, 16> head{};
   in.read(head.data(), head.size());
   const auto n = static_cast<std::size_t>(in.gcount());
   if (n >= 13 && std::memcmp(head.data(), "#ROSBAG V2.0\n", 13) == 0) return "rosbag";
   static constexpr unsigned char kHdf5[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
   if (n >= 8 && std::memcmp(head.data(), kHdf5, 8) == 0) return "hdf5";
+  if (n >= 8 && std::memcmp(head.data(), "\x89MCAP0\r\n", 8) == 0) return "rosbag2";
+  if (n >= 16 && std::memcmp(head.data(), "SQLite format 3", 16) == 0) return "rosbag2";
   if (n >= 9 && std::memcmp(head.data(), "#ROSBAG V", 9) == 0) {
     throw InputError(fmt::format("{}: ROS bag version {} is not supported (only V2.0)", path,
                                  std::string(head.data() + 9, 3)));
   }
   throw InputError(fmt::format(
-      "{}: unknown input format (not a ROS1 bag, an HDF5 file or an Event Camera Dataset folder)",
+      "{}: unknown input format (not a ROS1 bag, a rosbag2 file or folder, an HDF5 file or an "
+      "Event Camera Dataset folder)",
       path));
 }
 
@@ -63,6 +79,7 @@ std::unique_ptr<EventSource> open_event_source(const std::string& path,
                                                const SourceOptions& options) {
   const std::string format = options.format == "auto" ? detect_format(path) : options.format;
   if (format == "rosbag") return detail::open_rosbag(path, options);
+  if (format == "rosbag2") return detail::open_rosbag2(path, options);
   if (format == "ecd") return detail::open_ecd(path, options);
   if (format == "hdf5") {
 #if AQUAEV_HAVE_HDF5
@@ -72,12 +89,13 @@ std::unique_ptr<EventSource> open_event_source(const std::string& path,
 #endif
   }
   throw InputError(
-      fmt::format("input.format: unknown format '{}' (auto, rosbag, ecd, hdf5)", format));
+      fmt::format("input.format: unknown format '{}' (auto, rosbag, rosbag2, ecd, hdf5)", format));
 }
 
 InputSummary inspect_input(const std::string& path, const std::string& format_in) {
   const std::string format = format_in == "auto" ? detect_format(path) : format_in;
   if (format == "rosbag") return detail::inspect_rosbag(path);
+  if (format == "rosbag2") return detail::inspect_rosbag2(path);
   if (format == "ecd") return detail::inspect_ecd(path);
   if (format == "hdf5") {
 #if AQUAEV_HAVE_HDF5
@@ -86,7 +104,7 @@ InputSummary inspect_input(const std::string& path, const std::string& format_in
     not_built(path, "HDF5");
 #endif
   }
-  throw InputError(fmt::format("unknown format '{}' (auto, rosbag, ecd, hdf5)", format));
+  throw InputError(fmt::format("unknown format '{}' (auto, rosbag, rosbag2, ecd, hdf5)", format));
 }
 
 }  // namespace aquaev::io

@@ -9,6 +9,8 @@
 #include "aquaev/core/error.hpp"
 #include "aquaev/core/time.hpp"
 
+#include "message_layouts.hpp"
+
 namespace aquaev::io::rosmsg {
 
 static_assert(std::endian::native == std::endian::little,
@@ -144,6 +146,7 @@ class Reader {
     const double x = f64(), y = f64(), z = f64(), w = f64();
     return {w, x, y, z};
   }
+  void skip_f64(std::size_t n) { take(8 * n); }
   [[noreturn]] void fail(std::size_t need) const {
     throw InputError(fmt::format("truncated {} message: {} more bytes needed, {} left", what_, need,
                                  remaining()));
@@ -183,17 +186,6 @@ class Writer {
     u32(seq);
     time(stamp);
     str(frame);
-  }
-  void vec3(const Eigen::Vector3d& v) {
-    f64(v.x());
-    f64(v.y());
-    f64(v.z());
-  }
-  void quat(const Eigen::Quaterniond& q) {
-    f64(q.x());
-    f64(q.y());
-    f64(q.z());
-    f64(q.w());
   }
 
  private:
@@ -515,44 +507,22 @@ void PacketDecoder::decode_libcaer_cmp(const EventPacket& p, EventArray& out, bo
 // ----------------------------------------------------------------------------------
 ImuSample decode_imu(std::span<const std::uint8_t> msg) {
   Reader r(msg, "sensor_msgs/Imu");
-  ImuSample s;
-  s.t_ns = r.header().stamp_ns;
-  r.take(4 * 8 + 9 * 8);  // orientation + covariance
-  s.gyro = r.vec3();
-  r.take(9 * 8);
-  s.acc = r.vec3();
-  r.take(9 * 8);
-  return s;
+  return detail::read_imu(r);
 }
 
 PoseStamped decode_pose_stamped(std::span<const std::uint8_t> msg) {
   Reader r(msg, "geometry_msgs/PoseStamped");
-  PoseStamped p;
-  p.t_ns = r.header().stamp_ns;
-  p.p_w_b = r.vec3();
-  p.q_w_b = r.quat();
-  return p;
+  return detail::read_pose_stamped(r);
 }
 
 PoseStamped decode_transform_stamped(std::span<const std::uint8_t> msg) {
   Reader r(msg, "geometry_msgs/TransformStamped");
-  PoseStamped p;
-  p.t_ns = r.header().stamp_ns;
-  (void)r.str();  // child_frame_id
-  p.p_w_b = r.vec3();
-  p.q_w_b = r.quat();
-  return p;
+  return detail::read_transform_stamped(r);
 }
 
 PoseStamped decode_odometry(std::span<const std::uint8_t> msg) {
   Reader r(msg, "nav_msgs/Odometry");
-  PoseStamped p;
-  p.t_ns = r.header().stamp_ns;
-  (void)r.str();  // child_frame_id
-  p.p_w_b = r.vec3();
-  p.q_w_b = r.quat();
-  r.take(36 * 8 + 6 * 8 + 36 * 8);  // pose covariance, twist, twist covariance
-  return p;
+  return detail::read_odometry(r);
 }
 
 // ---- serialisation
@@ -585,21 +555,14 @@ void serialize_imu(std::vector<std::uint8_t>& out, std::uint32_t seq, std::strin
                    const ImuSample& s) {
   Writer w(out);
   w.header(seq, s.t_ns, frame_id);
-  w.quat(Eigen::Quaterniond::Identity());
-  w.f64(-1.0);  // orientation unknown (REP 145)
-  for (int i = 1; i < 9; ++i) w.f64(0.0);
-  w.vec3(s.gyro);
-  for (int i = 0; i < 9; ++i) w.f64(0.0);
-  w.vec3(s.acc);
-  for (int i = 0; i < 9; ++i) w.f64(0.0);
+  detail::write_imu_body(w, s);
 }
 
 void serialize_pose_stamped(std::vector<std::uint8_t>& out, std::uint32_t seq,
                             std::string_view frame_id, const PoseStamped& p) {
   Writer w(out);
   w.header(seq, p.t_ns, frame_id);
-  w.vec3(p.p_w_b);
-  w.quat(p.q_w_b);
+  detail::write_pose_body(w, p);
 }
 
 void serialize_event_packet(std::vector<std::uint8_t>& out, const EventPacket& p) {

@@ -17,6 +17,9 @@ namespace aquaev::io::detail {
 std::unique_ptr<EventSource> open_rosbag(const std::string& path, const SourceOptions& options);
 InputSummary inspect_rosbag(const std::string& path);
 
+std::unique_ptr<EventSource> open_rosbag2(const std::string& path, const SourceOptions& options);
+InputSummary inspect_rosbag2(const std::string& path);
+
 std::unique_ptr<EventSource> open_ecd(const std::string& path, const SourceOptions& options);
 InputSummary inspect_ecd(const std::string& path);
 

@@ -1,6 +1,6 @@
 #pragma once
-/// \file One interface for every event input (ROS1 bag, Event Camera Dataset folder, HDF5), chosen
-/// by a factory from the input's content or an explicit format.
+/// \file One interface for every event input (ROS1 bag, rosbag2, Event Camera Dataset folder,
+/// HDF5), chosen by a factory from the input's content or an explicit format.
 
 #include <cstdint>
 #include <memory>
@@ -15,7 +15,7 @@ namespace aquaev::io {
 
 /// Where to find the streams in an input and how to cut them into packets.
 struct SourceOptions {
-  std::string format = "auto";                      ///< auto | rosbag | ecd | hdf5
+  std::string format = "auto";                      ///< auto | rosbag | rosbag2 | ecd | hdf5
   std::string left_topic = "/davis_left/events";    ///< "" = the first event topic (bags)
   std::string right_topic = "/davis_right/events";  ///< "" for monocular input; absent in the
                                                     ///< input = monocular (said in info());
@@ -37,6 +37,7 @@ struct SourceOptions {
     params::choice(v, "format", format,
                    {{"auto", std::string("auto")},
                     {"rosbag", std::string("rosbag")},
+                    {"rosbag2", std::string("rosbag2")},
                     {"ecd", std::string("ecd")},
                     {"hdf5", std::string("hdf5")}});
     v("left_topic", left_topic);
@@ -64,6 +65,9 @@ struct SourceInfo {
   std::string left_name, right_name, imu_name, gt_name;
   /// One line for people: what was found and chosen, "monocular" when there is no right stream.
   std::string summary;
+  /// Problems found on opening, one line each (no index, a cut-off file, damaged chunks...);
+  /// empty for an intact input. Damage found later is counted in SourceStats.
+  std::vector<std::string> warnings;
 };
 
 /// Counted problems: never silent, never fatal unless the data is unusable.
@@ -78,6 +82,9 @@ struct SourceStats {
   std::uint64_t messages = 0;          ///< input messages (or text lines) read
   std::uint64_t packets = 0;           ///< packets returned by next()
   std::uint64_t skipped_gaps = 0;      ///< stretches longer than max_empty_gap_ms skipped
+  std::uint64_t damaged_chunks = 0;    ///< chunks / records of the input skipped as unreadable
+  std::uint64_t lost_messages = 0;     ///< messages an index lists in the skipped chunks
+  std::uint64_t skipped_bytes = 0;     ///< input bytes not read (damage, a cut-off tail)
 };
 
 /// A lazy stream of stereo packets. Memory does not grow with the input's length.
@@ -90,8 +97,8 @@ class EventSource {
   [[nodiscard]] virtual SourceStats stats() const = 0;
 };
 
-/// Opens `path` (a bag file, an ECD folder or an HDF5 file). Throws InputError with a clear
-/// message (e.g. a missing topic lists the topics that exist).
+/// Opens `path` (a ROS1 bag, a rosbag2 folder or file, an ECD folder or an HDF5 file). Throws
+/// InputError with a clear message (e.g. a missing topic lists the topics that exist).
 std::unique_ptr<EventSource> open_event_source(const std::string& path,
                                                const SourceOptions& options);
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "aquaev/core/types.hpp"
+#include "aquaev/io/recovery.hpp"
 
 namespace aquaev::io {
 
@@ -33,19 +34,25 @@ struct TopicSummary {
 /// What inspect_input found.
 struct InputSummary {
   std::string path;
-  std::string format;  ///< rosbag | ecd | hdf5
+  std::string format;   ///< rosbag | rosbag2 | ecd | hdf5
+  std::string storage;  ///< rosbag2: mcap | sqlite3 (else empty)
   std::uint64_t file_bytes = 0;
   TimeNs t_begin_ns = 0, t_end_ns = 0;
   std::uint64_t messages = 0;
   std::vector<TopicSummary> topics;
+  /// What was missing, damaged or cut and what was read anyway (empty for an intact input).
+  RecoveryReport recovery;
 };
 
-/// Reads the whole input once (streaming) and summarises it. format: auto | rosbag | ecd | hdf5.
+/// Reads the whole input once (streaming) and summarises it. format: auto | rosbag | rosbag2 |
+/// ecd | hdf5.
 /// Throws InputError when the input cannot be read.
 InputSummary inspect_input(const std::string& path, const std::string& format = "auto");
 
 /// The format of `path` by content: "rosbag" (magic "#ROSBAG V2.0"), "hdf5" (HDF5 signature),
-/// "ecd" (a folder with events.txt, or left/ and right/ holding one); throws InputError otherwise.
+/// "ecd" (a folder with events.txt, or left/ and right/ holding one), "rosbag2" (a folder with
+/// metadata.yaml or .mcap / .db3 files, a metadata.yaml, an MCAP or SQLite file); throws
+/// InputError otherwise.
 std::string detect_format(const std::string& path);
 
 }  // namespace aquaev::io

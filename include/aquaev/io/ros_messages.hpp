@@ -107,6 +107,9 @@ class PacketDecoder {
   /// Throws InputError for an unknown encoding or big-endian payloads.
   void decode(const EventPacket& packet, EventArray& out, bool drop_out_of_bounds = true);
   [[nodiscard]] const DecodeCounts& counts() const { return counts_; }
+  /// evt3: the ROS time minus the sensor time of the mapping above (0 until it is set), so
+  /// sensor time = event time - this.
+  [[nodiscard]] std::int64_t evt3_time_offset_ns() const { return evt3_offset_ns_; }
 
  private:
   void decode_evt3(const EventPacket& p, EventArray& out, bool drop);

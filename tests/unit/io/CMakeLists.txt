@@ -12,5 +12,14 @@ if(TARGET aquaev)
   add_test(NAME io.inspect_cli COMMAND "${AQUAEV_SOURCE_DIR}/tests/scripts/check_inspect.sh"
                                        $<TARGET_FILE:aquaev> "${AQUAEV_SOURCE_DIR}")
   set_tests_properties(io.inspect_cli PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 60)
+  add_test(NAME io.inspect_rosbag2_cli
+           COMMAND "${AQUAEV_SOURCE_DIR}/tests/scripts/check_inspect_rosbag2.sh" $<TARGET_FILE:aquaev>
+                   "${AQUAEV_SOURCE_DIR}")
+  set_tests_properties(io.inspect_rosbag2_cli PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 60)
 endif()
 aquaev_add_test(test_io_bag_reader SOURCES test_bag_reader.cpp DEPS aquaev::io)
+aquaev_add_test(test_io_rosbag2_real SOURCES test_rosbag2_real.cpp DEPS aquaev::io)
+aquaev_add_test(test_io_bag_recovery SOURCES test_bag_recovery.cpp DEPS aquaev::io)
+aquaev_add_test(test_io_cdr SOURCES test_cdr.cpp DEPS aquaev::io)
+aquaev_add_test(test_io_rosbag2 SOURCES test_rosbag2.cpp DEPS aquaev::io fmt::fmt)
+aquaev_add_test(test_io_decompress SOURCES test_decompress.cpp DEPS aquaev::io)

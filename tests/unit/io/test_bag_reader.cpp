@@ -7,6 +7,7 @@
 #include <map>
 #include <random>
 #include <string>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -123,13 +124,22 @@ TEST(BagReader, SelectReturnsOnlyThoseConnections) {
   EXPECT_EQ(n, want);
 }
 
-TEST(BagReader, UnclosedCutAndForeignFilesAreClearErrors) {
+/// Bags without a usable index are read by scanning their chunks (test_bag_recovery.cpp covers
+/// the cuts in detail); files that are not bags stay clear errors.
+TEST(BagReader, UnclosedAndCutBagsAreScannedForeignFilesAreClearErrors) {
   SKIP_WITHOUT_WRITER();
   test::TempDir dir;
-  write_long(dir.file("long.bag"));
+  const std::uint64_t total = write_long(dir.file("long.bag"));
   const auto bytes = slurp(dir.file("long.bag"));
+  const auto count = [](const std::string& path) {
+    BagReader r(path);
+    BagMessage m;
+    std::uint64_t n = 0;
+    while (r.next(m)) ++n;
+    return std::make_pair(n, r.recovery());
+  };
 
-  // A bag whose writer never closed it: index_pos = 0.
+  // A bag whose writer never closed it: index_pos = 0. Every message is there.
   auto b = bytes;
   const std::string key = "index_pos=";
   const auto at = std::search(b.begin(), b.end(), key.begin(), key.end());
@@ -137,15 +147,33 @@ TEST(BagReader, UnclosedCutAndForeignFilesAreClearErrors) {
   std::fill(at + static_cast<std::ptrdiff_t>(key.size()),
             at + static_cast<std::ptrdiff_t>(key.size() + 8), 0);
   spill(dir.file("unclosed.bag"), b, b.size());
-  EXPECT_NE(error_of(dir.file("unclosed.bag")).find("no index"), std::string::npos)
-      << error_of(dir.file("unclosed.bag"));
+  auto [n, rec] = count(dir.file("unclosed.bag"));
+  EXPECT_EQ(n, total);
+  EXPECT_TRUE(rec.scanned);
+  EXPECT_FALSE(rec.truncated);
+  ASSERT_FALSE(rec.notes.empty());
+  EXPECT_NE(rec.notes[0].find("no index"), std::string::npos) << rec.notes[0];
 
-  // Cut inside the chunks (the index is gone) and inside the index.
+  // Cut inside the chunks (the index is gone): fewer messages, said to be cut.
   spill(dir.file("cut.bag"), bytes, bytes.size() / 2);
-  EXPECT_NE(error_of(dir.file("cut.bag")).find("truncated"), std::string::npos)
-      << error_of(dir.file("cut.bag"));
+  std::tie(n, rec) = count(dir.file("cut.bag"));
+  EXPECT_GT(n, total / 3);
+  EXPECT_LT(n, total);
+  EXPECT_TRUE(rec.truncated);
+  EXPECT_TRUE(rec.scanned);
+  // Cut inside the index: the chunks are whole, every message is read.
   spill(dir.file("cut_index.bag"), bytes, bytes.size() - 10);
-  EXPECT_NE(error_of(dir.file("cut_index.bag")).find("cut_index.bag"), std::string::npos);
+  std::tie(n, rec) = count(dir.file("cut_index.bag"));
+  EXPECT_EQ(n, total);
+  EXPECT_TRUE(rec.scanned);
+  ASSERT_FALSE(rec.notes.empty());
+  EXPECT_NE(rec.notes[0].find("index"), std::string::npos) << rec.notes[0];
+
+  // Cut inside the bag header record: nothing to read, an error naming the file.
+  spill(dir.file("head.bag"), bytes, 100);
+  EXPECT_NE(error_of(dir.file("head.bag")).find("head.bag"), std::string::npos);
+  EXPECT_NE(error_of(dir.file("head.bag")).find("cut off"), std::string::npos)
+      << error_of(dir.file("head.bag"));
 
   // Not a bag at all; no file.
   { std::ofstream(dir.file("text.bag")) << "hello, not a bag\n"; }
@@ -156,13 +184,14 @@ TEST(BagReader, UnclosedCutAndForeignFilesAreClearErrors) {
 
 /// Random bytes flipped anywhere (header, chunks, index) and random cuts: every outcome is an
 /// InputError or a stream of at most the real number of messages; nothing crashes or hangs.
+/// (Most outcomes are now partial reads: only a damaged bag header is an error.)
 TEST(BagReader, CorruptOrCutAnywhereIsAnErrorOrFewerMessages) {
   SKIP_WITHOUT_WRITER();
   test::TempDir dir;
   const std::uint64_t total = write_long(dir.file("bag.bag"), 1'500);  // two chunks
   const auto bytes = slurp(dir.file("bag.bag"));
   std::mt19937 rng(5);
-  int errors = 0;
+  int errors = 0, short_reads = 0;
   for (int trial = 0; trial < 60; ++trial) {
     auto b = bytes;
     std::size_t n = b.size();
@@ -184,11 +213,12 @@ TEST(BagReader, CorruptOrCutAnywhereIsAnErrorOrFewerMessages) {
       std::uint64_t got = 0;
       while (r.next(m)) ++got;
       EXPECT_LE(got, total) << "trial " << trial;
+      if (got < total) ++short_reads;
     } catch (const InputError&) {
       ++errors;
     }
   }
-  EXPECT_GT(errors, 0);
+  EXPECT_GT(errors + short_reads, 0);
 }
 
 }  // namespace
