@@ -22,4 +22,5 @@ aquaev_add_test(test_io_rosbag2_real SOURCES test_rosbag2_real.cpp DEPS aquaev::
 aquaev_add_test(test_io_bag_recovery SOURCES test_bag_recovery.cpp DEPS aquaev::io)
 aquaev_add_test(test_io_cdr SOURCES test_cdr.cpp DEPS aquaev::io)
 aquaev_add_test(test_io_rosbag2 SOURCES test_rosbag2.cpp DEPS aquaev::io fmt::fmt)
+aquaev_add_test(test_io_corruption SOURCES test_io_corruption.cpp DEPS aquaev::io fmt::fmt TIMEOUT 300)
 aquaev_add_test(test_io_decompress SOURCES test_decompress.cpp DEPS aquaev::io)
