@@ -1,15 +1,22 @@
 /// Reading throughput and peak memory of the event input path.
 ///
-///   bench_io [--rate EVENTS_PER_S] [--seconds S] [--keep DIR]
+///   bench_io [--rate EVENTS_PER_S] [--seconds S] [--keep DIR] [--formats LIST]
 ///
-/// Writes two dvs_msgs bags with io::BagWriter (S seconds and 10 x S seconds of stereo events at
-/// the given rate, 1 kHz IMU), then reads each in a fresh process (`bench_io --read BAG`) through
+/// For each reader (LIST, comma-separated, default all: rosbag, rosbag-scan, mcap, mcap-lz4,
+/// mcap-zstd, sqlite) writes two recordings of dvs_msgs events (S seconds and 10 x S seconds of
+/// stereo events at the given rate, 1 kHz IMU: ROS1 bags with io::BagWriter, rosbag2 folders with
+/// io::Rosbag2Writer; rosbag-scan is the ROS1 bag with its index removed, as a recording cut off
+/// by a power loss leaves it), then reads each in a fresh process (`bench_io --read PATH`) through
 /// open_event_source and reports events/s (per wall second and per CPU second of the reading
 /// process, which is single-threaded: the CPU figure is the one-core rate even on a busy machine)
-/// and the peak resident memory (VmHWM from /proc/self/status) of both bags and their ratio.
-/// Also times the bare decoders (dvs_msgs/EventArray, EVT 3.0) on memory.
-/// Target (issue #3): >= 20 M events/s; peak memory must not grow with the bag's length.
+/// and the peak resident memory (VmHWM from /proc/self/status) of both and their ratio; "(read)"
+/// columns leave out opening (the index, a scan, the first message peeked at).
+/// Also times the bare decoders (ROS1 and CDR dvs_msgs/EventArray, EVT 3.0, libcaer,
+/// libcaer_cmp) on memory.
+/// Targets (issues #3, #15): >= 20 M events/s per reader; peak memory must not grow with the
+/// recording's length.
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -24,8 +31,11 @@
 
 #include "aquaev/core/time.hpp"
 #include "aquaev/io/bag_writer.hpp"
+#include "aquaev/io/cdr.hpp"
 #include "aquaev/io/event_source.hpp"
 #include "aquaev/io/ros_messages.hpp"
+#include "aquaev/io/rosbag2_reader.hpp"
+#include "aquaev/io/rosbag2_writer.hpp"
 
 namespace {
 
@@ -52,9 +62,10 @@ double seconds_since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-/// Stereo events at `rate` per camera in 30 Hz-ish messages (as DAVIS drivers publish), IMU 1 kHz.
-std::uint64_t write_bag(const std::string& path, double rate, double seconds) {
-  io::BagWriter w(path);
+/// Stereo events at `rate` per camera in 30 Hz-ish messages (as DAVIS drivers publish), IMU 1 kHz,
+/// through a BagWriter or a Rosbag2Writer (the same calls).
+template <class Writer>
+std::uint64_t write_content(Writer& w, double rate, double seconds) {
   std::mt19937 rng(1);
   const TimeNs t0 = 1'700'000'000'000'000'000;
   const TimeNs msg_dt = 33'333'333;
@@ -82,12 +93,50 @@ std::uint64_t write_bag(const std::string& path, double rate, double seconds) {
   return total;
 }
 
-/// Child mode: read one bag, print "events seconds vmhwm_kib packets open_seconds cpu_seconds".
+/// Removes a ROS1 bag's index (index_pos = 0 and the file cut after the last chunk's records):
+/// what a recorder leaves when the power goes.
+void drop_index(const std::string& path) {
+  std::vector<char> b(std::filesystem::file_size(path));
+  std::ifstream(path, std::ios::binary).read(b.data(), static_cast<std::streamsize>(b.size()));
+  const std::string key = "index_pos=";
+  const auto at = std::search(b.begin(), b.end(), key.begin(), key.end());
+  if (at == b.end()) throw std::runtime_error("no index_pos field");
+  std::uint64_t index_pos = 0;
+  std::memcpy(&index_pos, &*(at + 10), 8);
+  std::fill(at + 10, at + 18, 0);
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(b.data(), static_cast<std::streamsize>(index_pos));
+}
+
+/// Writes the recording of one format; returns the events written and sets `bytes`.
+std::uint64_t write_format(const std::string& format, const std::string& path, double rate,
+                           double seconds, std::uint64_t& bytes) {
+  std::uint64_t n = 0;
+  if (format == "rosbag" || format == "rosbag-scan") {
+    io::BagWriter w(path);
+    n = write_content(w, rate, seconds);
+    if (format == "rosbag-scan") drop_index(path);
+    bytes = std::filesystem::file_size(path);
+    return n;
+  }
+  io::Rosbag2WriterOptions o;
+  o.storage = format == "sqlite" ? "sqlite3" : "mcap";
+  if (format == "mcap-lz4") o.chunk_compression = "lz4";
+  if (format == "mcap-zstd") o.chunk_compression = "zstd";
+  io::Rosbag2Writer w(path, o);
+  n = write_content(w, rate, seconds);
+  bytes = std::filesystem::file_size(w.file());
+  return n;
+}
+
+/// Child mode: read one recording, print "events seconds vmhwm_kib packets open_seconds
+/// cpu_seconds open_cpu_seconds".
 int read_mode(const std::string& path) {
   const auto t0 = Clock::now();
   const double c0 = cpu_seconds();
   auto src = io::open_event_source(path, io::SourceOptions{});
   const double open_s = seconds_since(t0);
+  const double open_cpu = cpu_seconds() - c0;
   std::uint64_t n = 0, packets = 0;
   while (auto p = src->next()) {
     n += p->left.size() + p->right.size();
@@ -95,14 +144,14 @@ int read_mode(const std::string& path) {
   }
   const double s = seconds_since(t0);
   const double cpu = cpu_seconds() - c0;
-  std::printf("%llu %.6f %ld %llu %.6f %.6f\n", static_cast<unsigned long long>(n), s, vm_hwm_kib(),
-              static_cast<unsigned long long>(packets), open_s, cpu);
+  std::printf("%llu %.6f %ld %llu %.6f %.6f %.6f\n", static_cast<unsigned long long>(n), s,
+              vm_hwm_kib(), static_cast<unsigned long long>(packets), open_s, cpu, open_cpu);
   return 0;
 }
 
 struct ReadResult {
   std::uint64_t events = 0, packets = 0;
-  double seconds = 0, open_seconds = 0, cpu_seconds = 0;
+  double seconds = 0, open_seconds = 0, cpu_seconds = 0, open_cpu_seconds = 0;
   long hwm_kib = 0;
 };
 
@@ -112,14 +161,20 @@ ReadResult read_fresh(const std::string& self, const std::string& bag) {
   ReadResult r;
   if (f == nullptr) return r;
   unsigned long long ev = 0, pk = 0;
-  if (std::fscanf(f, "%llu %lf %ld %llu %lf %lf", &ev, &r.seconds, &r.hwm_kib, &pk, &r.open_seconds,
-                  &r.cpu_seconds) != 6) {
+  if (std::fscanf(f, "%llu %lf %ld %llu %lf %lf %lf", &ev, &r.seconds, &r.hwm_kib, &pk,
+                  &r.open_seconds, &r.cpu_seconds, &r.open_cpu_seconds) != 7) {
     r.seconds = -1;
   }
   ::pclose(f);
   r.events = ev;
   r.packets = pk;
   return r;
+}
+
+/// One decoder line: M events per wall second and per CPU second of this single-threaded process.
+void report(const char* what, double mevents, double wall_s, double cpu_s) {
+  std::printf("decode %-30s: %8.1f M events/s, %8.1f M events/CPU-s\n", what, mevents / wall_s,
+              mevents / cpu_s);
 }
 
 void bench_decoders() {
@@ -136,12 +191,22 @@ void bench_decoders() {
   out.reserve(ev.size());
   const int reps = 200;
   auto t0 = Clock::now();
+  double c0 = cpu_seconds();
   for (int r = 0; r < reps; ++r) {
     out.clear();
     io::rosmsg::decode_event_array(bytes, out);
   }
   double s = seconds_since(t0);
-  std::printf("decode dvs_msgs/EventArray : %8.1f M events/s\n", reps * 1e-6 * ev.size() / s);
+  report("dvs_msgs/EventArray (ROS1)", reps * 1e-6 * ev.size(), s, cpu_seconds() - c0);
+  io::cdr::serialize_event_array(bytes, ev.back().t_ns, "", ev, 346, 260);
+  t0 = Clock::now();
+  c0 = cpu_seconds();
+  for (int r = 0; r < reps; ++r) {
+    out.clear();
+    io::cdr::decode_event_array(bytes, out);
+  }
+  s = seconds_since(t0);
+  report("dvs_msgs/msg/EventArray (CDR)", reps * 1e-6 * ev.size(), s, cpu_seconds() - c0);
 
   // EVT 3.0: rows of 12-event vectors (VECT_12 all set), TIME_LOW every row
   std::vector<std::uint16_t> words;
@@ -167,13 +232,54 @@ void bench_decoders() {
   io::rosmsg::PacketDecoder dec;
   std::uint64_t n = 0;
   t0 = Clock::now();
+  c0 = cpu_seconds();
   for (int r = 0; r < reps; ++r) {
     out.clear();
     dec.decode(pkt, out);
     n += out.size();
   }
   s = seconds_since(t0);
-  std::printf("decode EVT 3.0 (vectors)   : %8.1f M events/s\n", 1e-6 * static_cast<double>(n) / s);
+  report("EVT 3.0 (vectors)", 1e-6 * static_cast<double>(n), s, cpu_seconds() - c0);
+
+  // libcaer: 8-byte polarity events; libcaer_cmp: TIME_LOW every 8 events, ADDR_X + VECT_8 rows
+  std::vector<std::uint8_t> caer(100'000 * 8);
+  for (std::uint32_t i = 0; i < 100'000; ++i) {
+    const std::uint32_t data = (i % 346) << 17 | (i % 260) << 2 | (i & 1) << 1 | 1;
+    const std::uint32_t t = i / 4;
+    std::memcpy(caer.data() + 8 * i, &data, 4);
+    std::memcpy(caer.data() + 8 * i + 4, &t, 4);
+  }
+  std::vector<std::uint16_t> cmp;
+  for (std::uint32_t row = 0; cmp.size() < 200'000; ++row) {
+    if ((row & 0xFFF) == 0) cmp.push_back(static_cast<std::uint16_t>((row >> 12) & 0xFFF));
+    cmp.push_back(static_cast<std::uint16_t>(0x1000 | (row & 0xFFF)));
+    cmp.push_back(static_cast<std::uint16_t>(0x2000 | (row % 346)));
+    cmp.push_back(static_cast<std::uint16_t>(0x4000 | 0x0800 | ((row * 8) % 240)));
+    cmp.push_back(0x50FF);
+    cmp.push_back(static_cast<std::uint16_t>(0x3000 | ((row * 3) % 260)));
+  }
+  std::vector<std::uint8_t> cmp_bytes(cmp.size() * 2);
+  std::memcpy(cmp_bytes.data(), cmp.data(), cmp_bytes.size());
+  for (const auto& [name, words_of] :
+       {std::pair<const char*, const std::vector<std::uint8_t>*>{"libcaer", &caer},
+        {"libcaer_cmp", &cmp_bytes}}) {
+    pkt.encoding = name;
+    pkt.width = 346;
+    pkt.height = 260;
+    pkt.time_base = 1'700'000'000'000'000'000;
+    pkt.events = *words_of;
+    io::rosmsg::PacketDecoder d;
+    n = 0;
+    t0 = Clock::now();
+    c0 = cpu_seconds();
+    for (int r = 0; r < reps; ++r) {
+      out.clear();
+      d.decode(pkt, out);
+      n += out.size();
+    }
+    s = seconds_since(t0);
+    report(name, 1e-6 * static_cast<double>(n), s, cpu_seconds() - c0);
+  }
 }
 
 }  // namespace
@@ -182,16 +288,19 @@ int main(int argc, char** argv) {
   try {
     if (argc == 3 && std::strcmp(argv[1], "--read") == 0) return read_mode(argv[2]);
     double rate = 1e6, seconds = 2.0;
-    std::string keep;
+    std::string keep, list = "rosbag,rosbag-scan,mcap,mcap-lz4,mcap-zstd,sqlite";
     for (int i = 1; i + 1 < argc; i += 2) {
       if (std::strcmp(argv[i], "--rate") == 0) rate = std::atof(argv[i + 1]);
       if (std::strcmp(argv[i], "--seconds") == 0) seconds = std::atof(argv[i + 1]);
       if (std::strcmp(argv[i], "--keep") == 0) keep = argv[i + 1];
+      if (std::strcmp(argv[i], "--formats") == 0) list = argv[i + 1];
     }
     bench_decoders();
-    if (!io::bag_support_available()) {
-      std::printf("built without rosbag support: bag figures skipped\n");
-      return 0;
+    std::vector<std::string> formats;
+    for (std::size_t a = 0; a <= list.size();) {
+      const std::size_t b = std::min(list.find(',', a), list.size());
+      if (b > a) formats.push_back(list.substr(a, b - a));
+      a = b + 1;
     }
     const std::filesystem::path dir =
         keep.empty()
@@ -199,27 +308,46 @@ int main(int argc, char** argv) {
             : std::filesystem::path(keep);
     std::filesystem::create_directories(dir);
     const std::string self = std::filesystem::canonical("/proc/self/exe").string();
-    std::printf("stereo dvs_msgs bags, %.2g events/s per camera, 30 Hz messages, 1 kHz IMU\n",
+    std::printf("stereo dvs_msgs recordings, %.2g events/s per camera, 30 Hz messages, 1 kHz IMU\n",
                 rate);
-    std::printf("%-6s %7s %10s %8s %9s %9s %8s %13s %12s %10s\n", "bag", "seconds", "events", "MB",
-                "open [s]", "total [s]", "M ev/s", "M ev/s (read)", "M ev/CPU-s", "VmHWM [MB]");
-    double hwm[2] = {0, 0};
-    for (double len : {seconds, 10 * seconds}) {
-      const std::string bag = (dir / fmt::format("bench_{:.0f}s.bag", len)).string();
-      const std::uint64_t written = write_bag(bag, rate, len);
-      const ReadResult r = read_fresh(self, bag);
-      const double ev = static_cast<double>(r.events);
-      std::printf("%-6s %7.1f %10llu %8.1f %9.3f %9.3f %8.1f %13.1f %12.1f %10.1f%s\n",
-                  len == seconds ? "short" : "long", len, static_cast<unsigned long long>(r.events),
-                  static_cast<double>(std::filesystem::file_size(bag)) / 1e6, r.open_seconds,
-                  r.seconds, 1e-6 * ev / r.seconds, 1e-6 * ev / (r.seconds - r.open_seconds),
-                  1e-6 * ev / r.cpu_seconds, static_cast<double>(r.hwm_kib) / 1024.0,
-                  r.events == written ? "" : "  (EVENT COUNT MISMATCH)");
-      hwm[len == seconds ? 0 : 1] = static_cast<double>(r.hwm_kib) / 1024.0;
-      if (keep.empty()) std::filesystem::remove(bag);
+    std::printf("%-12s %-6s %7s %10s %8s %9s %9s %8s %13s %11s %13s %10s\n", "format", "length",
+                "seconds", "events", "MB", "open [s]", "total [s]", "M ev/s", "M ev/s (read)",
+                "M ev/CPU-s", "(read) CPU-s", "VmHWM [MB]");
+    for (const std::string& format : formats) {
+      if ((format == "rosbag" || format == "rosbag-scan") && !io::bag_support_available()) {
+        std::printf("%-12s skipped: built without rosbag support (the writer)\n", format.c_str());
+        continue;
+      }
+      if (format == "sqlite" && !io::rosbag2_sqlite_available()) {
+        std::printf("%-12s skipped: built without libsqlite3\n", format.c_str());
+        continue;
+      }
+      double hwm[2] = {0, 0};
+      for (double len : {seconds, 10 * seconds}) {
+        const std::string path = (dir / fmt::format("bench_{}_{:.0f}s{}", format, len,
+                                                    format.rfind("rosbag", 0) == 0 ? ".bag" : ""))
+                                     .string();
+        std::uint64_t bytes = 0;
+        const std::uint64_t written = write_format(format, path, rate, len, bytes);
+        const ReadResult r = read_fresh(self, path);
+        const double ev = static_cast<double>(r.events);
+        std::printf(
+            "%-12s %-6s %7.1f %10llu %8.1f %9.3f %9.3f %8.1f %13.1f %11.1f %13.1f %10.1f%s\n",
+            format.c_str(), len == seconds ? "short" : "long", len,
+            static_cast<unsigned long long>(r.events), static_cast<double>(bytes) / 1e6,
+            r.open_seconds, r.seconds, 1e-6 * ev / r.seconds,
+            1e-6 * ev / (r.seconds - r.open_seconds), 1e-6 * ev / r.cpu_seconds,
+            1e-6 * ev / (r.cpu_seconds - r.open_cpu_seconds),
+            static_cast<double>(r.hwm_kib) / 1024.0,
+            r.events == written ? "" : "  (EVENT COUNT MISMATCH)");
+        std::fflush(stdout);
+        hwm[len == seconds ? 0 : 1] = static_cast<double>(r.hwm_kib) / 1024.0;
+        if (keep.empty()) std::filesystem::remove_all(path);
+      }
+      std::printf(
+          "%-12s peak memory: short %.1f MB, long (10x) %.1f MB, long/short %.3f (%+.1f MB)\n",
+          format.c_str(), hwm[0], hwm[1], hwm[0] > 0 ? hwm[1] / hwm[0] : 0.0, hwm[1] - hwm[0]);
     }
-    std::printf("peak memory: short %.1f MB, long (10x) %.1f MB, long/short %.3f (+%.1f MB)\n",
-                hwm[0], hwm[1], hwm[0] > 0 ? hwm[1] / hwm[0] : 0.0, hwm[1] - hwm[0]);
     if (keep.empty()) std::filesystem::remove_all(dir);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "bench_io: %s\n", e.what());
