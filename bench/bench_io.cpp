@@ -86,7 +86,8 @@ std::uint64_t write_content(Writer& w, double rate, double seconds) {
       total += ev.size();
     }
     for (; t0 + imu_k * kNsPerMs <= tm + msg_dt; ++imu_k) {
-      w.write_imu("/davis_left/imu", ImuSample{t0 + imu_k * kNsPerMs, {0, 0, 9.81}, {}});
+      w.write_imu("/davis_left/imu",
+                  ImuSample{t0 + imu_k * kNsPerMs, {0, 0, 9.81}, Eigen::Vector3d::Zero()});
     }
   }
   w.close();

@@ -57,7 +57,7 @@ void content(W& w) {
     w.write_events("/left", stamp, ramp(kT0 + m * 2'000'000 + 1, 12), 40, 30);
     w.write_events("/right", stamp, ramp(kT0 + m * 2'000'000 + 2, 12), 40, 30);
   }
-  w.write_pose("/gt", PoseStamped{kT0 + 1'000'000, {1, 2, 3}, {}});
+  w.write_pose("/gt", PoseStamped{kT0 + 1'000'000, {1, 2, 3}, Eigen::Quaterniond::Identity()});
 }
 
 /// Payloads of the four EventPacket encodings.
@@ -167,13 +167,15 @@ int main(int argc, char** argv) {
   }
   cdr::serialize_imu(m, "imu", ImuSample{kT0, {1, 2, 3}, {4, 5, 6}});
   seed(out / "cdr", "imu", 2, m);
-  cdr::serialize_pose_stamped(m, "world", PoseStamped{kT0, {1, 2, 3}, {}});
+  cdr::serialize_pose_stamped(m, "world",
+                              PoseStamped{kT0, {1, 2, 3}, Eigen::Quaterniond::Identity()});
   seed(out / "cdr", "pose", 3, m);
   rosmsg::serialize_event_array(m, 1, kT0, "left", ramp(kT0, 20), 40, 30);
   seed(out / "ros_decoders", "event_array", 0, m);
   rosmsg::serialize_imu(m, 1, "imu", ImuSample{kT0, {1, 2, 3}, {4, 5, 6}});
   seed(out / "ros_decoders", "imu", 2, m);
-  rosmsg::serialize_pose_stamped(m, 1, "world", PoseStamped{kT0, {1, 2, 3}, {}});
+  rosmsg::serialize_pose_stamped(m, 1, "world",
+                                 PoseStamped{kT0, {1, 2, 3}, Eigen::Quaterniond::Identity()});
   seed(out / "ros_decoders", "pose", 3, m);
   fs::remove_all(tmp);
   std::printf("seeds written to %s\n", out.string().c_str());

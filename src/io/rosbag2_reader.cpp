@@ -283,7 +283,9 @@ Rosbag2Reader::Rosbag2Reader(const std::string& path) : path_(path) {
     auto it = meta.counts.find(t.name);
     if (it != meta.counts.end()) t.messages = it->second;
   }
-  for (const auto& [name, count] : meta.counts) {
+  for (const auto& listed : meta.counts) {
+    const std::string& name = listed.first;
+    const std::uint64_t count = listed.second;
     if (std::none_of(topics_.begin(), topics_.end(),
                      [&](const Rosbag2Topic& t) { return t.name == name; })) {
       recovery_.lost_messages += count;

@@ -42,7 +42,8 @@ std::uint64_t write_long(const std::string& path, int per_message = 12'000) {
     }
     const TimeNs stamp = kT0 + (m + 1) * 30 * kMs;
     for (; kT0 + imu * kMs <= stamp; ++imu, ++messages)
-      w.write_imu("/davis_left/imu", ImuSample{kT0 + imu * kMs, {0, 0, 9.81}, {}});
+      w.write_imu("/davis_left/imu",
+                  ImuSample{kT0 + imu * kMs, {0, 0, 9.81}, Eigen::Vector3d::Zero()});
     w.write_events("/davis_left/events", stamp, ev, 346, 260);
     w.write_events("/davis_right/events", stamp, ev, 346, 260);
     messages += 2;

@@ -41,7 +41,8 @@ std::uint64_t write_bag(const std::string& path) {
                          static_cast<std::uint16_t>(i % 260), (i & 1) != 0});
     const TimeNs stamp = kT0 + (m + 1) * 20 * kMs;
     for (; kT0 + imu * kMs <= stamp; ++imu, ++n)
-      w.write_imu("/davis_left/imu", ImuSample{kT0 + imu * kMs, {0, 0, 9.81}, {}});
+      w.write_imu("/davis_left/imu",
+                  ImuSample{kT0 + imu * kMs, {0, 0, 9.81}, Eigen::Vector3d::Zero()});
     w.write_events("/davis_left/events", stamp, ev, 346, 260);
     w.write_events("/davis_right/events", stamp, ev, 346, 260);
     n += 2;

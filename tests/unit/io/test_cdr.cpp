@@ -107,7 +107,8 @@ TEST(Cdr, EveryTruncationThrows) {
   std::vector<std::uint8_t> arr, imu, pose, pkt;
   serialize_event_array(arr, kT0, "f", ev, 10, 10);
   serialize_imu(imu, "f", ImuSample{});
-  serialize_pose_stamped(pose, "f", PoseStamped{kT0, {}, {}});
+  serialize_pose_stamped(pose, "f",
+                         PoseStamped{kT0, Eigen::Vector3d::Zero(), Eigen::Quaterniond::Identity()});
   const std::vector<std::uint8_t> payload = {1, 2, 3, 4};
   rosmsg::EventPacket p;
   p.encoding = "evt3";

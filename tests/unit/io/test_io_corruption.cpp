@@ -145,7 +145,8 @@ std::uint64_t write_content(W& w) {
   for (int m = 0; m < 15; ++m) {
     const TimeNs stamp = kT0 + (m + 1) * 4 * kMs;
     for (; kT0 + imu * kMs <= stamp; ++imu, ++n)
-      w.write_imu("/imu", ImuSample{kT0 + imu * kMs, {}, {}});
+      w.write_imu("/imu",
+                  ImuSample{kT0 + imu * kMs, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()});
     w.write_events("/left", stamp, ramp(kT0 + m * 4 * kMs + 1, 200), 100, 100);
     w.write_events("/right", stamp, ramp(kT0 + m * 4 * kMs + 2, 200), 100, 100);
     n += 2;
@@ -241,7 +242,8 @@ TEST(Corruption, CdrMessages) {
   p.encoding = "libcaer";
   p.events = payload;
   cdr::serialize_event_packet(msgs[2], p);
-  cdr::serialize_pose_stamped(msgs[3], "world", PoseStamped{kT0, {1, 2, 3}, {}});
+  cdr::serialize_pose_stamped(msgs[3], "world",
+                              PoseStamped{kT0, {1, 2, 3}, Eigen::Quaterniond::Identity()});
   // length fields: the frame_id string length (after the 8-byte stamp), the event count / the
   // encoding and payload lengths
   const std::vector<std::vector<std::size_t>> fields = {
