@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "aquaev/core/time.hpp"
+#include "aquaev/io/event_source.hpp"
 #include "aquaev/io/inspect.hpp"
 
 #include "commands.hpp"
@@ -47,6 +48,7 @@ nlohmann::json to_json(const io::InputSummary& s) {
   j["t_begin"] = stamp(s.t_begin_ns);
   j["t_end"] = stamp(s.t_end_ns);
   j["duration_s"] = to_seconds(s.t_end_ns - s.t_begin_ns);
+  j["notes"] = s.notes;
   j["topics"] = nlohmann::json::array();
   for (const auto& t : s.topics) {
     nlohmann::json o;
@@ -58,6 +60,7 @@ nlohmann::json to_json(const io::InputSummary& s) {
     o["t_first_ns"] = t.t_first_ns;
     o["t_last_ns"] = t.t_last_ns;
     o["decoded"] = t.decoded;
+    o["triggers"] = t.triggers;
     if (t.is_events) {
       o["encoding"] = t.encoding;
       o["width"] = t.width;
@@ -68,7 +71,6 @@ nlohmann::json to_json(const io::InputSummary& s) {
       o["out_of_bounds"] = t.out_of_bounds;
       o["out_of_order"] = t.out_of_order;
       o["empty_messages"] = t.empty_messages;
-      o["triggers"] = t.triggers;
       o["t_event_first_ns"] = t.t_event_first_ns;
       o["t_event_last_ns"] = t.t_event_last_ns;
     }
@@ -107,6 +109,8 @@ void print_text(const io::InputSummary& s) {
           stamp(t.t_event_first_ns), stamp(t.t_event_last_ns), grouped(t.out_of_bounds),
           grouped(t.out_of_order), grouped(t.empty_messages),
           t.triggers ? ", trigger words " + grouped(t.triggers) : "");
+    } else if (t.triggers > 0) {
+      std::cout << fmt::format("    triggers {}\n", grouped(t.triggers));
     }
   }
   const io::RecoveryReport& r = s.recovery;
@@ -119,6 +123,7 @@ void print_text(const io::InputSummary& s) {
         grouped(r.recovered_messages));
     for (const auto& n : r.notes) std::cout << "    " << n << '\n';
   }
+  for (const auto& n : s.notes) std::cout << "note: " << n << '\n';
 }
 
 }  // namespace
@@ -127,16 +132,19 @@ void add_inspect_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "inspect",
       "Summarise a recording (ROS1 bag, rosbag2 folder or .mcap / .db3 file, Event Camera Dataset "
-      "folder, HDF5 file): topics, types, message counts, rates, time span, sensor size, decoded "
-      "event counts (total, ON, OFF) and what was damaged or cut off and recovered.");
+      "folder, HDF5, Prophesee RAW or AEDAT4 file): topics (streams), types, message counts, "
+      "rates, time span, sensor size, decoded event counts (total, ON, OFF) and what was damaged "
+      "or cut off and recovered.");
   auto input = std::make_shared<std::string>();
   auto json = std::make_shared<bool>(false);
   auto format = std::make_shared<std::string>("auto");
-  cmd->add_option("input", *input, "Bag file, rosbag2 folder or file, ECD folder or HDF5 file")
+  cmd->add_option(
+         "input", *input,
+         "Bag file, rosbag2 folder or file, ECD folder, HDF5, Prophesee RAW or AEDAT4 file")
       ->required();
   cmd->add_flag("--json", *json, "Print JSON instead of text");
   cmd->add_option("--format", *format, "Input format (default: by content)")
-      ->check(CLI::IsMember({"auto", "rosbag", "rosbag2", "ecd", "hdf5"}));
+      ->check(CLI::IsMember(io::input_formats()));
   cmd->callback([input, json, format] {
     const io::InputSummary s = io::inspect_input(*input, *format);
     for (const auto& n : s.recovery.notes) std::cerr << "aquaev: warning: " << n << '\n';

@@ -9,7 +9,6 @@
 
 #include <fmt/format.h>
 #include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "aquaev/core/error.hpp"
 #include "aquaev/core/time.hpp"
@@ -18,9 +17,12 @@
 #include "aquaev/io/kalibr.hpp"
 #include "aquaev/io/yaml_params.hpp"
 #include "aquaev/pipeline/config.hpp"
+#include "aquaev/representation/event_filter.hpp"
 #include "aquaev/representation/time_surface.hpp"
+#include "aquaev/viz/tracks.hpp"
 
 #include "commands.hpp"
+#include "input_flags.hpp"
 #include "input_warnings.hpp"
 
 namespace aquaev::app {
@@ -32,32 +34,13 @@ struct TracksArgs {
   double tau_ms = 20.0;    ///< time-surface decay
   double history_s = 0.5;  ///< frames processed before `at` so that tracks and priors exist
   double depth_m = -1.0;   ///< overrides frontend.stereo.initial_depth_m when >= 0
+  InputFlags input_flags;
 };
-
-/// One row of the figure: left | right time surface with the matches of one mode.
-cv::Mat draw_row(const cv::Mat& ts_l, const cv::Mat& ts_r, const FrameTracks& tracks,
-                 const cv::Scalar& line_colour, const std::string& label) {
-  cv::Mat row, bgr;
-  cv::hconcat(ts_l, ts_r, row);
-  cv::cvtColor(row, bgr, cv::COLOR_GRAY2BGR);
-  const float off = static_cast<float>(ts_l.cols);
-  for (const auto& f : tracks.features) {
-    const cv::Point2f pl(static_cast<float>(f.uv_left.x()), static_cast<float>(f.uv_left.y()));
-    cv::circle(bgr, pl, 2, cv::Scalar(0, 220, 255), 1, cv::LINE_AA);
-    if (!f.uv_right) continue;
-    const cv::Point2f pr(static_cast<float>(f.uv_right->x()) + off,
-                         static_cast<float>(f.uv_right->y()));
-    cv::line(bgr, pl, pr, line_colour, 1, cv::LINE_AA);
-    cv::circle(bgr, pr, 2, line_colour, 1, cv::LINE_AA);
-  }
-  cv::putText(bgr, label, cv::Point(6, 16), cv::FONT_HERSHEY_SIMPLEX, 0.45,
-              cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
-  return bgr;
-}
 
 void run_tracks(const TracksArgs& a) {
   pipeline::Config cfg;
   if (!a.config.empty()) io::load_yaml_file(a.config, cfg);
+  apply_input_flags(a.input_flags, cfg.input);
   if (a.depth_m >= 0.0) cfg.frontend.stereo.initial_depth_m = a.depth_m;
   if (!(a.tau_ms > 0.0)) throw InputError("tracks: --tau-ms must be positive");
   const StereoRig rig = io::load_kalibr(a.calib, "", cfg.calibration);
@@ -81,16 +64,28 @@ void run_tracks(const TracksArgs& a) {
   with_opt.stereo.prior = frontend::PriorMode::kAdaptive;
   without_opt.stereo.prior = frontend::PriorMode::kNone;
   frontend::Frontend with(with_opt, rig), without(without_opt, rig);
-  representation::TimeSurface ts_l(rig.left->width(), rig.left->height());
-  representation::TimeSurface ts_r(rig.right->width(), rig.right->height());
+  representation::TimeSurface ts_l(rig.left->width(), rig.left->height(),
+                                   cfg.representation.time_surface);
+  representation::TimeSurface ts_r(rig.right->width(), rig.right->height(),
+                                   cfg.representation.time_surface);
+  // Denoised as in the pipeline (representation.denoise).
+  representation::EventFilter filter_l(rig.left->width(), rig.left->height(),
+                                       cfg.representation.denoise);
+  representation::EventFilter filter_r(rig.right->width(), rig.right->height(),
+                                       cfg.representation.denoise);
+  EventArray kept;
 
   cv::Mat img_l, img_r;
   FrameTracks tr_with, tr_without;
   int frames = 0;
   TimeNs t_frame = 0;
   while (auto p = source->next()) {
-    ts_l.update(p->left);
-    ts_r.update(p->right);
+    kept.clear();
+    filter_l.filter(p->left, kept);
+    ts_l.update(kept);
+    kept.clear();
+    filter_r.filter(p->right, kept);
+    ts_r.update(kept);
     if (p->t_ref_ns < t_start) continue;
     ts_l.render(p->t_ref_ns, a.tau_ms, img_l);
     ts_r.render(p->t_ref_ns, a.tau_ms, img_r);
@@ -105,12 +100,13 @@ void run_tracks(const TracksArgs& a) {
                                  to_seconds(t_start - info.t_begin_ns)));
   }
   const int n = static_cast<int>(tr_with.features.size());
-  const cv::Mat top = draw_row(img_l, img_r, tr_without, cv::Scalar(60, 60, 255),
-                               fmt::format("without prior: {} pairs of {} features",
-                                           tr_without.stereo_count(), tr_without.features.size()));
-  const cv::Mat bottom =
-      draw_row(img_l, img_r, tr_with, cv::Scalar(80, 255, 80),
-               fmt::format("with prior: {} pairs of {} features", tr_with.stereo_count(), n));
+  const cv::Mat top =
+      viz::draw_stereo_tracks(img_l, img_r, tr_without, cv::Scalar(60, 60, 255),
+                              fmt::format("without prior: {} pairs of {} features",
+                                          tr_without.stereo_count(), tr_without.features.size()));
+  const cv::Mat bottom = viz::draw_stereo_tracks(
+      img_l, img_r, tr_with, cv::Scalar(80, 255, 80),
+      fmt::format("with prior: {} pairs of {} features", tr_with.stereo_count(), n));
   cv::Mat fig;
   cv::vconcat(top, bottom, fig);
   if (!cv::imwrite(a.out, fig)) throw InputError("tracks: cannot write " + a.out);
@@ -132,7 +128,10 @@ void add_tracks_command(CLI::App& app) {
       "paper's Fig. 7): left|right time surfaces side by side, top row without the prior, bottom "
       "row with it. Frames from --history seconds before --at are processed first so that tracks "
       "and disparity priors exist.");
-  cmd->add_option("-i,--input", args->input, "Bag file, ECD folder or HDF5 file")->required();
+  cmd->add_option("-i,--input", args->input,
+                  "Bag file, ECD folder, HDF5, Prophesee RAW or AEDAT4 file")
+      ->required();
+  add_input_flags(*cmd, args->input_flags);
   cmd->add_option("--calib", args->calib, "Kalibr camchain YAML or calibration folder")->required();
   cmd->add_option("--at", args->at_s, "Frame time [s from the start of the input]")->required();
   cmd->add_option("-o,--out", args->out, "Output PNG")->capture_default_str();

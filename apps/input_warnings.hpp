@@ -13,14 +13,15 @@ inline void warn_about_input(const io::SourceInfo& info) {
   for (const auto& w : info.warnings) std::fprintf(stderr, "aquaev: warning: %s\n", w.c_str());
 }
 
-/// The losses counted while reading (damaged chunks skipped), when there were any.
+/// The losses counted while reading (damaged chunks skipped, a cut-off tail not decoded), when
+/// there were any.
 inline void warn_about_losses(const io::SourceStats& s) {
   if (s.damaged_chunks == 0 && s.lost_messages == 0 && s.skipped_bytes == 0) return;
   std::fprintf(stderr,
-               "aquaev: warning: input: %llu damaged chunks skipped (%llu bytes not read, %llu "
-               "messages known lost)\n",
-               static_cast<unsigned long long>(s.damaged_chunks),
+               "aquaev: warning: input: %llu bytes not read or not decoded (%llu damaged chunks "
+               "skipped, %llu messages known lost)\n",
                static_cast<unsigned long long>(s.skipped_bytes),
+               static_cast<unsigned long long>(s.damaged_chunks),
                static_cast<unsigned long long>(s.lost_messages));
 }
 

@@ -1,20 +1,26 @@
 /// Reading throughput and peak memory of the event input path.
 ///
-///   bench_io [--rate EVENTS_PER_S] [--seconds S] [--keep DIR] [--formats LIST]
+///   bench_io [--rate EVENTS_PER_S] [--seconds S] [--keep DIR] [--formats LIST | --files]
 ///
-/// For each reader (LIST, comma-separated, default all: rosbag, rosbag-scan, mcap, mcap-lz4,
-/// mcap-zstd, sqlite) writes two recordings of dvs_msgs events (S seconds and 10 x S seconds of
-/// stereo events at the given rate, 1 kHz IMU: ROS1 bags with io::BagWriter, rosbag2 folders with
-/// io::Rosbag2Writer; rosbag-scan is the ROS1 bag with its index removed, as a recording cut off
-/// by a power loss leaves it), then reads each in a fresh process (`bench_io --read PATH`) through
-/// open_event_source and reports events/s (per wall second and per CPU second of the reading
-/// process, which is single-threaded: the CPU figure is the one-core rate even on a busy machine)
-/// and the peak resident memory (VmHWM from /proc/self/status) of both and their ratio; "(read)"
-/// columns leave out opening (the index, a scan, the first message peeked at).
-/// Also times the bare decoders (ROS1 and CDR dvs_msgs/EventArray, EVT 3.0, libcaer,
-/// libcaer_cmp) on memory.
-/// Targets (issues #3, #15): >= 20 M events/s per reader; peak memory must not grow with the
-/// recording's length.
+/// For each reader (LIST, comma-separated, default all) writes two recordings (S seconds and
+/// 10 x S seconds of events at the given rate), then reads each in a fresh process
+/// (`bench_io --read PATH [RIGHT]`) through open_event_source and reports events/s (per wall
+/// second and per CPU second of the reading process, which is single-threaded: the CPU figure is
+/// the one-core rate even on a busy machine) and the peak resident memory (VmHWM from
+/// /proc/self/status) of both and their ratio; "(read)" columns leave out opening (the index, a
+/// scan, the first message peeked at).
+///  - Recordings of topics (stereo dvs_msgs events, 30 Hz messages, 1 kHz IMU): rosbag (ROS1 bag
+///    written by io::BagWriter), rosbag-scan (the same with its index removed, as a recording cut
+///    off by a power loss leaves it), mcap, mcap-lz4, mcap-zstd, sqlite (rosbag2 folders written by
+///    io::Rosbag2Writer).
+///  - Event-camera files (--files: only these): evt2, evt21, evt3 (Prophesee RAW, 1280x720),
+///    evt3-pair (a stereo pair of RAW files), aedat4-none, aedat4-lz4, aedat4-zstd (AEDAT 4.0,
+///    346x260 with IMU), written with the test encoders of tests/unit/io.
+/// Also times the bare decoders on memory: ROS1 and CDR dvs_msgs/EventArray, the EventPacket
+/// encodings (EVT 3.0, libcaer, libcaer_cmp) and the EVT 2.0 / 2.1 / 3.0 stream decoders of RAW
+/// files.
+/// Targets (issues #3, #15): >= 20 M events/s per reader on one core; peak memory must not grow
+/// with the recording's length.
 
 #include <algorithm>
 #include <chrono>
@@ -23,6 +29,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <random>
 #include <string>
 
@@ -33,9 +40,13 @@
 #include "aquaev/io/bag_writer.hpp"
 #include "aquaev/io/cdr.hpp"
 #include "aquaev/io/event_source.hpp"
+#include "aquaev/io/prophesee.hpp"
 #include "aquaev/io/ros_messages.hpp"
 #include "aquaev/io/rosbag2_reader.hpp"
 #include "aquaev/io/rosbag2_writer.hpp"
+
+#include "aedat4_writer.hpp"
+#include "evt_encode.hpp"
 
 namespace {
 
@@ -109,10 +120,79 @@ void drop_index(const std::string& path) {
       .write(b.data(), static_cast<std::streamsize>(index_pos));
 }
 
-/// Writes the recording of one format; returns the events written and sets `bytes`.
-std::uint64_t write_format(const std::string& format, const std::string& path, double rate,
-                           double seconds, std::uint64_t& bytes) {
+/// Writes `seconds` of events at `rate` (1280x720 RAW / 346x260 AEDAT4), chunk by chunk so the
+/// writer's memory stays small; returns the events written.
+std::uint64_t write_camera_file(const std::string& path, const std::string& kind, double rate,
+                                double seconds, std::uint32_t seed) {
+  const bool aedat = kind.rfind("aedat4", 0) == 0;
+  const int w = aedat ? 346 : 1280, h = aedat ? 260 : 720;
+  const std::int64_t t0_us = aedat ? 1'600'000'000'000'000 : 1000;
+  const auto chunk_us = static_cast<std::int64_t>(20'000);  // 20 ms per chunk / packet
+  const auto per_chunk = static_cast<std::size_t>(rate * 0.02);
+  const auto chunks = static_cast<std::int64_t>(seconds / 0.02);
+  std::ofstream raw;
+  std::unique_ptr<io::test::Aedat4StreamWriter> ae;
+  if (aedat) {
+    const auto c = kind == "aedat4-none"  ? io::test::Compress::kNone
+                   : kind == "aedat4-lz4" ? io::test::Compress::kLz4
+                                          : io::test::Compress::kZstd;
+    ae = std::make_unique<io::test::Aedat4StreamWriter>(
+        path,
+        std::vector<io::test::DvStream>{{0, "EVTS", "events", w, h}, {1, "IMUS", "imu", 0, 0}}, c);
+  } else {
+    raw.open(path, std::ios::binary);
+    raw << (kind == "evt2" ? "% evt 2.0\n% format EVT2;height=720;width=1280\n"
+            : kind == "evt21"
+                ? "% evt 2.1\n% format EVT21;endianness=legacy;height=720;width=1280\n"
+                : "% evt 3.0\n% format EVT3;height=720;width=1280\n")
+        << "% end\n";
+  }
+  std::uint64_t total = 0;
+  for (std::int64_t k = 0; k < chunks; ++k) {
+    // events of [t0 + k * 20 ms, t0 + (k + 1) * 20 ms)
+    EventArray ev = io::test::make_events(seed + static_cast<std::uint32_t>(k), per_chunk, w, h,
+                                          t0_us + k * chunk_us, rate);
+    while (!ev.empty() && ev.back().t_ns >= (t0_us + (k + 1) * chunk_us) * 1000) ev.pop_back();
+    total += ev.size();
+    if (ae) {
+      ae->events(0, ev);
+      std::vector<io::test::DvImu> imu(20);
+      for (int i = 0; i < 20; ++i) {
+        imu[static_cast<std::size_t>(i)].t_us = t0_us + k * chunk_us + i * 1000;
+        imu[static_cast<std::size_t>(i)].acc_g[2] = -1.0f;
+      }
+      ae->imu(1, imu);
+    } else {
+      const auto words = kind == "evt2"    ? io::test::encode_evt2(ev)
+                         : kind == "evt21" ? io::test::encode_evt21(ev, true)
+                                           : io::test::encode_evt3(ev, true);
+      raw.write(reinterpret_cast<const char*>(words.data()),
+                static_cast<std::streamsize>(words.size()));
+    }
+  }
+  return total;
+}
+
+bool is_camera_file(const std::string& format) {
+  return format.rfind("evt", 0) == 0 || format.rfind("aedat4", 0) == 0;
+}
+
+/// Writes the recording of one format at `path` (and `right` for evt3-pair); returns the events
+/// written and sets `bytes` (both files).
+std::uint64_t write_format(const std::string& format, const std::string& path,
+                           const std::string& right, double rate, double seconds,
+                           std::uint64_t& bytes) {
   std::uint64_t n = 0;
+  if (is_camera_file(format)) {
+    const bool pair = format == "evt3-pair";
+    n = write_camera_file(path, pair ? "evt3" : format, rate, seconds, 1);
+    bytes = std::filesystem::file_size(path);
+    if (pair) {
+      n += write_camera_file(right, "evt3", rate, seconds, 1000);
+      bytes += std::filesystem::file_size(right);
+    }
+    return n;
+  }
   if (format == "rosbag" || format == "rosbag-scan") {
     io::BagWriter w(path);
     n = write_content(w, rate, seconds);
@@ -130,12 +210,14 @@ std::uint64_t write_format(const std::string& format, const std::string& path, d
   return n;
 }
 
-/// Child mode: read one recording, print "events seconds vmhwm_kib packets open_seconds
-/// cpu_seconds open_cpu_seconds".
-int read_mode(const std::string& path) {
+/// Child mode: read one recording (with a right file: a stereo pair of camera files), print
+/// "events seconds vmhwm_kib packets open_seconds cpu_seconds open_cpu_seconds".
+int read_mode(const std::string& path, const std::string& right = "") {
   const auto t0 = Clock::now();
   const double c0 = cpu_seconds();
-  auto src = io::open_event_source(path, io::SourceOptions{});
+  io::SourceOptions opt;
+  opt.right_file = right;
+  auto src = io::open_event_source(path, opt);
   const double open_s = seconds_since(t0);
   const double open_cpu = cpu_seconds() - c0;
   std::uint64_t n = 0, packets = 0;
@@ -156,8 +238,10 @@ struct ReadResult {
   long hwm_kib = 0;
 };
 
-ReadResult read_fresh(const std::string& self, const std::string& bag) {
-  const std::string cmd = fmt::format("'{}' --read '{}'", self, bag);
+ReadResult read_fresh(const std::string& self, const std::string& path,
+                      const std::string& right = "") {
+  const std::string cmd = right.empty() ? fmt::format("'{}' --read '{}'", self, path)
+                                        : fmt::format("'{}' --read '{}' '{}'", self, path, right);
   std::FILE* f = ::popen(cmd.c_str(), "r");
   ReadResult r;
   if (f == nullptr) return r;
@@ -283,20 +367,54 @@ void bench_decoders() {
   }
 }
 
+/// Bare EVT decoders on memory: 1 s of events at 2 M/s encoded once, decoded in 128 kB blocks.
+void bench_evt_decoders() {
+  const EventArray ev = io::test::make_events(3, 2'000'000, 1280, 720, 1000, 2e6);
+  for (const auto enc : {io::prophesee::Encoding::kEvt2, io::prophesee::Encoding::kEvt21Legacy,
+                         io::prophesee::Encoding::kEvt3}) {
+    const auto words = enc == io::prophesee::Encoding::kEvt2   ? io::test::encode_evt2(ev)
+                       : enc == io::prophesee::Encoding::kEvt3 ? io::test::encode_evt3(ev, true)
+                                                               : io::test::encode_evt21(ev, true);
+    EventArray out;
+    out.reserve(1 << 20);
+    io::DecodeCounts c;
+    const int reps = 5;
+    const auto t0 = Clock::now();
+    const double c0 = cpu_seconds();
+    for (int r = 0; r < reps; ++r) {
+      io::prophesee::StreamDecoder d(enc);
+      for (std::size_t at = 0; at < words.size(); at += 128 << 10) {
+        out.clear();
+        d.decode({words.data() + at, std::min<std::size_t>(128 << 10, words.size() - at)},
+                 io::prophesee::Sink{&out, 1280, 720, true, &c});
+      }
+    }
+    const double s = seconds_since(t0), cpu = cpu_seconds() - c0;
+    const double n = static_cast<double>(c.on + c.off);
+    report(fmt::format("{} stream (RAW)", io::prophesee::to_string(enc)).c_str(), 1e-6 * n, s, cpu);
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
     if (argc == 3 && std::strcmp(argv[1], "--read") == 0) return read_mode(argv[2]);
+    if (argc == 4 && std::strcmp(argv[1], "--read") == 0) return read_mode(argv[2], argv[3]);
+    const std::string bags = "rosbag,rosbag-scan,mcap,mcap-lz4,mcap-zstd,sqlite";
+    const std::string files = "evt2,evt21,evt3,evt3-pair,aedat4-none,aedat4-lz4,aedat4-zstd";
     double rate = 1e6, seconds = 2.0;
-    std::string keep, list = "rosbag,rosbag-scan,mcap,mcap-lz4,mcap-zstd,sqlite";
-    for (int i = 1; i + 1 < argc; i += 2) {
+    std::string keep, list = bags + "," + files;
+    for (int i = 1; i < argc; ++i) {
+      if (std::strcmp(argv[i], "--files") == 0) list = files;
+      if (i + 1 == argc) break;
       if (std::strcmp(argv[i], "--rate") == 0) rate = std::atof(argv[i + 1]);
       if (std::strcmp(argv[i], "--seconds") == 0) seconds = std::atof(argv[i + 1]);
       if (std::strcmp(argv[i], "--keep") == 0) keep = argv[i + 1];
       if (std::strcmp(argv[i], "--formats") == 0) list = argv[i + 1];
     }
     bench_decoders();
+    bench_evt_decoders();
     std::vector<std::string> formats;
     for (std::size_t a = 0; a <= list.size();) {
       const std::size_t b = std::min(list.find(',', a), list.size());
@@ -309,8 +427,10 @@ int main(int argc, char** argv) {
             : std::filesystem::path(keep);
     std::filesystem::create_directories(dir);
     const std::string self = std::filesystem::canonical("/proc/self/exe").string();
-    std::printf("stereo dvs_msgs recordings, %.2g events/s per camera, 30 Hz messages, 1 kHz IMU\n",
-                rate);
+    std::printf(
+        "%.2g events/s per camera; recordings of topics: stereo dvs_msgs, 30 Hz messages, 1 kHz "
+        "IMU; camera files: 20 ms chunks\n",
+        rate);
     std::printf("%-12s %-6s %7s %10s %8s %9s %9s %8s %13s %11s %13s %10s\n", "format", "length",
                 "seconds", "events", "MB", "open [s]", "total [s]", "M ev/s", "M ev/s (read)",
                 "M ev/CPU-s", "(read) CPU-s", "VmHWM [MB]");
@@ -325,12 +445,19 @@ int main(int argc, char** argv) {
       }
       double hwm[2] = {0, 0};
       for (double len : {seconds, 10 * seconds}) {
-        const std::string path = (dir / fmt::format("bench_{}_{:.0f}s{}", format, len,
-                                                    format.rfind("rosbag", 0) == 0 ? ".bag" : ""))
-                                     .string();
+        const std::string ext = format.rfind("rosbag", 0) == 0   ? ".bag"
+                                : format.rfind("evt", 0) == 0    ? ".raw"
+                                : format.rfind("aedat4", 0) == 0 ? ".aedat4"
+                                                                 : "";  // a rosbag2 folder
+        const std::string path =
+            (dir / fmt::format("bench_{}_{:.0f}s{}", format, len, ext)).string();
+        const std::string right =
+            format == "evt3-pair"
+                ? (dir / fmt::format("bench_{}_{:.0f}s_right{}", format, len, ext)).string()
+                : "";
         std::uint64_t bytes = 0;
-        const std::uint64_t written = write_format(format, path, rate, len, bytes);
-        const ReadResult r = read_fresh(self, path);
+        const std::uint64_t written = write_format(format, path, right, rate, len, bytes);
+        const ReadResult r = read_fresh(self, path, right);
         const double ev = static_cast<double>(r.events);
         std::printf(
             "%-12s %-6s %7.1f %10llu %8.1f %9.3f %9.3f %8.1f %13.1f %11.1f %13.1f %10.1f%s\n",
@@ -343,7 +470,10 @@ int main(int argc, char** argv) {
             r.events == written ? "" : "  (EVENT COUNT MISMATCH)");
         std::fflush(stdout);
         hwm[len == seconds ? 0 : 1] = static_cast<double>(r.hwm_kib) / 1024.0;
-        if (keep.empty()) std::filesystem::remove_all(path);
+        if (keep.empty()) {
+          std::filesystem::remove_all(path);
+          if (!right.empty()) std::filesystem::remove(right);
+        }
       }
       std::printf(
           "%-12s peak memory: short %.1f MB, long (10x) %.1f MB, long/short %.3f (%+.1f MB)\n",

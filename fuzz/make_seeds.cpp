@@ -1,13 +1,17 @@
-/// Writes the seed corpora of the fuzz targets (fuzz/corpus/<target>/, kept in the tree):
+/// Writes the seed corpora of the fuzz targets (fuzz/corpus/<target>/, kept in the tree, where
+/// <target> is the target's name without "fuzz_"):
 ///   fuzz_make_seeds OUT_DIR
-/// Small recordings written by our own writers (ROS1 bag, MCAP in every variant) and serialised
-/// messages with the selector byte of fuzz_cdr / fuzz_ros_decoders. No real data: the files in
-/// ../shared/data stay outside the tree.
+/// Small recordings written by our own writers (ROS1 bag, MCAP in every variant), serialised
+/// messages with the selector byte of fuzz_cdr / fuzz_ros_decoders, and synthetic inputs of
+/// fuzz_evt, fuzz_aedat4 and fuzz_ecd made with the test encoders and writer of tests/unit/io.
+/// No real data: the files in ../shared/data stay outside the tree.
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -17,6 +21,8 @@
 #include "aquaev/io/rosbag2_writer.hpp"
 
 #include "../src/io/decompress.hpp"
+#include "aedat4_writer.hpp"
+#include "evt_encode.hpp"
 
 namespace fs = std::filesystem;
 using namespace aquaev;
@@ -25,21 +31,26 @@ using namespace aquaev::io;
 namespace {
 
 constexpr TimeNs kT0 = 1'700'000'000'000'000'000;
+int written = 0;
 
-std::vector<char> slurp(const fs::path& p) {
+std::vector<std::uint8_t> slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), {}};
 }
-void spill(const fs::path& p, const void* data, std::size_t n) {
-  std::ofstream(p, std::ios::binary)
-      .write(static_cast<const char*>(data), static_cast<std::streamsize>(n));
+void seed(const fs::path& dir, const std::string& name, const std::vector<std::uint8_t>& b) {
+  fs::create_directories(dir);
+  std::ofstream(dir / name, std::ios::binary)
+      .write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
+  ++written;
 }
-void seed(const fs::path& dir, const std::string& name, std::uint8_t selector,
-          const std::vector<std::uint8_t>& msg) {
-  std::vector<std::uint8_t> b{selector};
-  b.insert(b.end(), msg.begin(), msg.end());
-  spill(dir / name, b.data(), b.size());
+
+std::vector<std::uint8_t> with_prefix(std::vector<std::uint8_t> prefix,
+                                      const std::vector<std::uint8_t>& body) {
+  prefix.insert(prefix.end(), body.begin(), body.end());
+  return prefix;
 }
+
+std::vector<std::uint8_t> text(const std::string& s) { return {s.begin(), s.end()}; }
 
 EventArray ramp(TimeNs from, int n) {
   EventArray e;
@@ -80,38 +91,27 @@ std::vector<std::pair<std::string, std::vector<std::uint8_t>>> payloads() {
           {"libcaer_cmp", words({0x0001, 0x1002, 0x2005, 0x3803, 0x4810, 0x50FF})}};
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: fuzz_make_seeds OUT_DIR\n");
-    return 2;
+/// ROS1 bags: closed, unindexed (index_pos 0, no index), cut inside its chunk.
+void bag_seeds(const fs::path& out, const fs::path& tmp) {
+  if (!bag_support_available()) return;
+  {
+    BagWriter w((tmp / "a.bag").string());
+    content(w);
   }
-  const fs::path out = argv[1];
-  const fs::path tmp = fs::temp_directory_path() / "aquaev_make_seeds";
-  fs::remove_all(tmp);
-  fs::create_directories(tmp);
-  for (const char* d : {"bag_reader", "mcap_reader", "cdr", "ros_decoders"})
-    fs::create_directories(out / d);
+  auto b = slurp(tmp / "a.bag");
+  seed(out, "closed.bag", b);
+  const std::string key = "index_pos=";
+  auto at = std::search(b.begin(), b.end(), key.begin(), key.end());
+  std::uint64_t index_pos = 0;
+  std::memcpy(&index_pos, &*(at + 10), 8);
+  std::fill(at + 10, at + 18, 0);
+  const auto end = b.begin() + static_cast<std::ptrdiff_t>(index_pos);
+  seed(out, "unindexed.bag", {b.begin(), end});
+  seed(out, "cut.bag", {b.begin(), end - 300});
+}
 
-  // ROS1 bags: closed, unindexed (index_pos 0, no index), cut inside its chunk.
-  if (bag_support_available()) {
-    {
-      BagWriter w((tmp / "a.bag").string());
-      content(w);
-    }
-    auto b = slurp(tmp / "a.bag");
-    spill(out / "bag_reader" / "closed.bag", b.data(), b.size());
-    const std::string key = "index_pos=";
-    auto at = std::search(b.begin(), b.end(), key.begin(), key.end());
-    std::uint64_t index_pos = 0;
-    std::memcpy(&index_pos, &*(at + 10), 8);
-    std::fill(at + 10, at + 18, 0);
-    spill(out / "bag_reader" / "unindexed.bag", b.data(), index_pos);
-    spill(out / "bag_reader" / "cut.bag", b.data(), index_pos - 300);
-  }
-
-  // MCAP: chunked (none, lz4, zstd), unchunked, without summary, per-message zstd, cut.
+/// MCAP: chunked (none, lz4, zstd), unchunked, without summary, per-message zstd, cut.
+void mcap_seeds(const fs::path& out, const fs::path& tmp) {
   struct Variant {
     const char* name;
     std::string compression;
@@ -138,15 +138,17 @@ int main(int argc, char** argv) {
       file = w.file();
     }
     const auto b = slurp(file);
-    spill(out / "mcap_reader" / (std::string(v.name) + ".mcap"), b.data(), b.size());
+    seed(out, std::string(v.name) + ".mcap", b);
     if (std::string(v.name) == "chunked")
-      spill(out / "mcap_reader" / "cut.mcap", b.data(), b.size() * 2 / 3);
+      seed(out, "cut.mcap", {b.begin(), b.begin() + static_cast<std::ptrdiff_t>(b.size() * 2 / 3)});
   }
+}
 
-  // CDR messages (fuzz_cdr selectors) and ROS1 messages (fuzz_ros_decoders selectors).
+/// CDR messages (fuzz_cdr selectors) and ROS1 messages (fuzz_ros_decoders selectors).
+void message_seeds(const fs::path& cdr_dir, const fs::path& ros_dir) {
   std::vector<std::uint8_t> m;
   cdr::serialize_event_array(m, kT0, "left", ramp(kT0, 20), 40, 30);
-  seed(out / "cdr", "event_array", 0, m);
+  seed(cdr_dir, "event_array", with_prefix({0}, m));
   int k = 0;
   for (const auto& [enc, payload] : payloads()) {
     rosmsg::EventPacket p;
@@ -157,27 +159,110 @@ int main(int argc, char** argv) {
     p.encoding = enc;
     p.events = payload;
     cdr::serialize_event_packet(m, p);
-    seed(out / "cdr", "packet_" + enc, 1, m);
+    seed(cdr_dir, "packet_" + enc, with_prefix({1}, m));
     std::vector<std::uint8_t> z;
     detail::compress("zstd", m, z);
-    seed(out / "cdr", "zstd_packet_" + enc, 6, z);
+    seed(cdr_dir, "zstd_packet_" + enc, with_prefix({6}, z));
     rosmsg::serialize_event_packet(m, p);
-    seed(out / "ros_decoders", "packet_" + enc, 1, m);
-    seed(out / "ros_decoders", "payload_" + enc, static_cast<std::uint8_t>(4 + k++), payload);
+    seed(ros_dir, "packet_" + enc, with_prefix({1}, m));
+    seed(ros_dir, "payload_" + enc, with_prefix({static_cast<std::uint8_t>(4 + k++)}, payload));
   }
   cdr::serialize_imu(m, "imu", ImuSample{kT0, {1, 2, 3}, {4, 5, 6}});
-  seed(out / "cdr", "imu", 2, m);
+  seed(cdr_dir, "imu", with_prefix({2}, m));
   cdr::serialize_pose_stamped(m, "world",
                               PoseStamped{kT0, {1, 2, 3}, Eigen::Quaterniond::Identity()});
-  seed(out / "cdr", "pose", 3, m);
+  seed(cdr_dir, "pose", with_prefix({3}, m));
   rosmsg::serialize_event_array(m, 1, kT0, "left", ramp(kT0, 20), 40, 30);
-  seed(out / "ros_decoders", "event_array", 0, m);
+  seed(ros_dir, "event_array", with_prefix({0}, m));
   rosmsg::serialize_imu(m, 1, "imu", ImuSample{kT0, {1, 2, 3}, {4, 5, 6}});
-  seed(out / "ros_decoders", "imu", 2, m);
+  seed(ros_dir, "imu", with_prefix({2}, m));
   rosmsg::serialize_pose_stamped(m, 1, "world",
                                  PoseStamped{kT0, {1, 2, 3}, Eigen::Quaterniond::Identity()});
-  seed(out / "ros_decoders", "pose", 3, m);
+  seed(ros_dir, "pose", with_prefix({3}, m));
+}
+
+/// fuzz_evt: [decoder][cut] + words; [4][x] + a RAW header.
+void evt_seeds(const fs::path& evt) {
+  const EventArray ev = test::make_events(7, 60, 640, 480, 4000);
+  const std::vector<test::Trigger> tr = {{4010, 0, true}, {4020, 1, false}};
+  seed(evt, "evt2", with_prefix({0, 37}, test::encode_evt2(ev, tr)));
+  seed(evt, "evt21", with_prefix({1, 37}, test::encode_evt21(ev, false, tr)));
+  seed(evt, "evt21_legacy", with_prefix({2, 37}, test::encode_evt21(ev, true, tr)));
+  seed(evt, "evt3_vectors", with_prefix({3, 37}, test::encode_evt3(ev, true, tr)));
+  seed(evt, "evt3_addr", with_prefix({3, 0}, test::encode_evt3(ev, false, tr)));
+  seed(evt, "header_new",
+       with_prefix({4, 0},
+                   text("% camera_integrator_name Prophesee\n% evt 3.0\n"
+                        "% format EVT3;height=720;width=1280\n"
+                        "% geometry 1280x720\n% plugin_name hal_plugin_imx636_evk4\n% end\n")));
+  seed(evt, "header_old",
+       with_prefix({4, 0},
+                   text("% date 2020-09-14 14:18:29\n% plugin_name hal_plugin_gen31_fx3\n"
+                        "% evt 2.0\n% format EVT21;endianness=legacy;height=480;width=640\n")));
+}
+
+/// fuzz_aedat4: [0] + whole files, [1..3] + packet bodies, [4] + infoNode XML.
+void aedat4_seeds(const fs::path& ae) {
+  const std::vector<test::DvStream> streams = {
+      {0, "EVTS", "events", 346, 260}, {1, "IMUS", "imu", 0, 0}, {2, "TRIG", "triggers", 0, 0}};
+  const EventArray small = test::make_events(8, 24, 346, 260, 1'600'000'000'000'000, 1e5);
+  std::vector<test::DvImu> imu(2);
+  imu[0].t_us = small.front().t_ns / 1000;
+  imu[0].acc_g[2] = -1.0f;
+  imu[1].t_us = imu[0].t_us + 1000;
+  imu[1].gyro_dps[0] = 3.0f;
+  for (const auto& [name, c] :
+       {std::pair{"none", test::Compress::kNone}, std::pair{"lz4", test::Compress::kLz4},
+        std::pair{"zstd", test::Compress::kZstd}}) {
+    test::Aedat4Builder b(streams, c);
+    b.events(0, EventArray(small.begin(), small.begin() + 12));
+    b.imu(1, imu);
+    b.triggers(2, {imu[0].t_us + 5});
+    b.events(0, EventArray(small.begin() + 12, small.end()));
+    seed(ae, std::string("file_") + name, with_prefix({0}, b.bytes(true)));
+    if (c == test::Compress::kLz4) seed(ae, "file_unclosed", with_prefix({0}, b.bytes(false)));
+  }
+  seed(ae, "packet_events",
+       with_prefix({1}, test::event_packet(EventArray(small.begin(), small.begin() + 6))));
+  seed(ae, "packet_imu", with_prefix({2}, test::imu_packet(imu)));
+  seed(ae, "packet_triggers", with_prefix({3}, test::trigger_packet({1, 2, 3})));
+  seed(ae, "info_node",
+       with_prefix({4}, text(test::Aedat4Builder(streams, test::Compress::kNone).xml())));
+}
+
+/// fuzz_ecd: [stereo] + events.txt \0 imu.txt \0 groundtruth.txt \0 imu.csv.
+void ecd_seeds(const fs::path& ecd) {
+  const std::string events =
+      "0.000100000 10 20 1\n0.000200000 11 21 0\n# comment\n1.5e-4 12 22 1\n0.000300000 13 23 0\n";
+  const std::string imu_txt =
+      "0.0001 0.1 -9.8 0.2 0.01 0.02 0.03\n0.0011 0.1 -9.8 0.2 0.01 0.02 0.03\n";
+  const std::string gt = "0.0001 1 2 3 0 0 0 1\n0.0002 1.1 2 3 0 0 0.0998 0.995\n";
+  const std::string csv =
+      "t_ns,ax,ay,az,gx,gy,gz\n100000,0.1,-9.8,0.2,0.01,0.02,0.03\n200000,0,0,0,0,0,0\n";
+  const std::string all = events + std::string(1, '\0') + imu_txt + std::string(1, '\0') + gt +
+                          std::string(1, '\0') + csv;
+  seed(ecd, "mono", with_prefix({0}, text(all)));
+  seed(ecd, "stereo", with_prefix({1}, text(all)));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: fuzz_make_seeds OUT_DIR\n");
+    return 2;
+  }
+  const fs::path out = argv[1];
+  const fs::path tmp = fs::temp_directory_path() / "aquaev_make_seeds";
   fs::remove_all(tmp);
-  std::printf("seeds written to %s\n", out.string().c_str());
+  fs::create_directories(tmp);
+  bag_seeds(out / "bag_reader", tmp);
+  mcap_seeds(out / "mcap_reader", tmp);
+  message_seeds(out / "cdr", out / "ros_decoders");
+  evt_seeds(out / "evt");
+  aedat4_seeds(out / "aedat4");
+  ecd_seeds(out / "ecd");
+  fs::remove_all(tmp);
+  std::printf("wrote %d seeds under %s\n", written, out.string().c_str());
   return 0;
 }

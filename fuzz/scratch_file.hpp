@@ -1,8 +1,9 @@
 #pragma once
-/// \file The fuzz targets of file readers write each input to one temporary file per process
-/// (mkstemp in the system temp folder, with the suffix the reader may look at), rewritten for
-/// every input and removed at exit.
+/// \file For fuzz targets whose reader works on files: one temporary file per process (mkstemp in
+/// the system temp folder, with the suffix the reader may look at), rewritten for every input and
+/// removed at exit.
 
+#include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -14,9 +15,10 @@
 
 namespace aquaev::fuzz {
 
-/// Writes the input to the process's scratch file and returns its path.
+/// Writes the input to the process's scratch file and returns its path. The first call's suffix
+/// ("" = none) names the file for the rest of the process.
 inline const std::string& write_scratch(const std::uint8_t* data, std::size_t size,
-                                        const char* suffix) {
+                                        const char* suffix = "") {
   // Never destroyed, so the exit handler that removes the file can still read it.
   static const std::string* const path = [suffix] {
     const std::string tmpl =

@@ -6,6 +6,7 @@
 set(AQUAEV_IO_SOURCES
   yaml_params.cpp
   ros_messages.cpp
+  ros_stream.cpp
   packetizer.cpp
   event_source.cpp
   ecd_source.cpp
@@ -20,6 +21,12 @@ set(AQUAEV_IO_SOURCES
   rosbag2_sqlite.cpp
   rosbag2_source.cpp
   rosbag2_writer.cpp
+  prophesee.cpp
+  prophesee_raw.cpp
+  aedat4.cpp
+  aedat4_source.cpp
+  camera_file_source.cpp
+  imu_csv.cpp
 )
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/kalibr.cpp")
   list(APPEND AQUAEV_IO_SOURCES kalibr.cpp)
@@ -47,9 +54,10 @@ if(AQUAEV_IO_HDF5)
 endif()
 target_compile_definitions(aquaev_io PUBLIC AQUAEV_HAVE_HDF5=${AQUAEV_IO_HDF5})
 
-# Chunk decompression for the bag and MCAP readers (Debian: libbz2-dev, liblz4-dev, libzstd-dev)
-# and rosbag2 SQLite storage (libsqlite3-dev), each optional: without one, input that needs it is
-# an InputError that names the library. aquaev_io_codecs() is reused by fuzz/CMakeLists.txt.
+# Decompression for the ROS1 bag and MCAP readers (chunks), rosbag2 (zstd messages) and AEDAT4
+# (LZ4 / Zstandard packets) (Debian: libbz2-dev, liblz4-dev, libzstd-dev) and rosbag2 SQLite
+# storage (libsqlite3-dev), each optional: without one, input that needs it is an InputError that
+# names the library. aquaev_io_codecs() is reused by fuzz/CMakeLists.txt.
 function(aquaev_io_codecs target scope)
   find_package(BZip2 QUIET)
   find_path(AQUAEV_LZ4_INCLUDE_DIR lz4frame.h)
@@ -68,14 +76,15 @@ function(aquaev_io_codecs target scope)
     target_link_libraries(${target} ${scope} "${AQUAEV_LZ4_LIBRARY}")
     target_compile_definitions(${target} PRIVATE AQUAEV_IO_LZ4=1)
   else()
-    message(STATUS "AquaEV: liblz4 not found: lz4-compressed chunks are an error")
+    message(STATUS "AquaEV: liblz4 not found: lz4-compressed chunks and AEDAT4 files are an error")
   endif()
   if(AQUAEV_ZSTD_INCLUDE_DIR AND AQUAEV_ZSTD_LIBRARY)
     target_include_directories(${target} SYSTEM PRIVATE "${AQUAEV_ZSTD_INCLUDE_DIR}")
     target_link_libraries(${target} ${scope} "${AQUAEV_ZSTD_LIBRARY}")
     target_compile_definitions(${target} PRIVATE AQUAEV_IO_ZSTD=1)
   else()
-    message(STATUS "AquaEV: libzstd not found: zstd-compressed chunks and messages are an error")
+    message(STATUS
+            "AquaEV: libzstd not found: zstd-compressed chunks, messages and AEDAT4 files are an error")
   endif()
   if(SQLite3_FOUND)
     target_link_libraries(${target} ${scope} SQLite::SQLite3)

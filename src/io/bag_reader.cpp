@@ -21,11 +21,15 @@
 
 #include "chunk_merge.hpp"
 #include "decompress.hpp"
+#include "le_bytes.hpp"
 #include "posix_file.hpp"
 
 namespace aquaev::io {
 
 namespace {
+
+using detail::ld32;
+using detail::ld64;
 
 constexpr std::size_t kMagicBytes = 13;  // "#ROSBAG V2.0\n"
 constexpr std::uint8_t kOpMessage = 0x02, kOpBagHeader = 0x03, kOpChunk = 0x05, kOpChunkInfo = 0x06,
@@ -40,18 +44,8 @@ constexpr std::uint64_t kMaxChunkBytes = 1ull << 30;
 constexpr std::uint32_t kCutChunk = 1;
 constexpr std::uint64_t kNotFound = std::numeric_limits<std::uint64_t>::max();
 
-std::uint32_t u32(const std::uint8_t* p) {
-  std::uint32_t v;
-  std::memcpy(&v, p, 4);
-  return v;
-}
-std::uint64_t u64(const std::uint8_t* p) {
-  std::uint64_t v;
-  std::memcpy(&v, p, 8);
-  return v;
-}
 TimeNs ros_time(const std::uint8_t* p) {
-  return static_cast<TimeNs>(u32(p)) * kNsPerSecond + static_cast<TimeNs>(u32(p + 4));
+  return static_cast<TimeNs>(ld32(p)) * kNsPerSecond + static_cast<TimeNs>(ld32(p + 4));
 }
 
 /// The value of field `name` in a record header, or nullopt; throws on a malformed header.
@@ -60,7 +54,7 @@ std::optional<std::span<const std::uint8_t>> field(std::span<const std::uint8_t>
   std::size_t at = 0;
   while (at < header.size()) {
     if (header.size() - at < 4) throw std::runtime_error("header field length cut off");
-    const std::uint32_t len = u32(header.data() + at);
+    const std::uint32_t len = ld32(header.data() + at);
     at += 4;
     if (len > header.size() - at) throw std::runtime_error("header field runs past the header");
     const std::uint8_t* f = header.data() + at;
@@ -98,13 +92,13 @@ struct Record {
 Record record_in(std::span<const std::uint8_t> buf, std::size_t at) {
   Record r;
   if (buf.size() - at < 4) throw std::runtime_error("record length cut off");
-  const std::uint32_t hl = u32(buf.data() + at);
+  const std::uint32_t hl = ld32(buf.data() + at);
   at += 4;
   if (hl > buf.size() - at || buf.size() - at - hl < 4)
     throw std::runtime_error("record header runs past the end");
   r.header = buf.subspan(at, hl);
   at += hl;
-  const std::uint32_t dl = u32(buf.data() + at);
+  const std::uint32_t dl = ld32(buf.data() + at);
   at += 4;
   if (dl > buf.size() - at) throw std::runtime_error("record data runs past the end");
   r.data = buf.subspan(at, dl);
@@ -127,13 +121,13 @@ FileRecord read_record_header(const detail::PosixFile& f, std::uint64_t off,
   if (f.size() < off || f.size() - off < 8)
     throw std::runtime_error(fmt::format("the file ends inside the record at byte {}", off));
   f.read_at(off, len, 4);
-  const std::uint32_t hl = u32(len);
+  const std::uint32_t hl = ld32(len);
   if (hl > kMaxHeaderBytes || off + 8 + hl > f.size())
     throw std::runtime_error(fmt::format("record at byte {} has a bad header length {}", off, hl));
   header.resize(hl);
   f.read_at(off + 4, header.data(), hl);
   f.read_at(off + 4 + hl, len, 4);
-  return {off + 8 + hl, u32(len)};
+  return {off + 8 + hl, ld32(len)};
 }
 
 /// As read_record_header, but the data must lie inside the file.
@@ -151,7 +145,7 @@ bool is_chunk_header(std::span<const std::uint8_t> header) {
   try {
     for (std::size_t at = 0; at < header.size();) {  // every field well-formed
       if (header.size() - at < 4) return false;
-      const std::uint32_t len = u32(header.data() + at);
+      const std::uint32_t len = ld32(header.data() + at);
       at += 4;
       if (len > header.size() - at || std::memchr(header.data() + at, '=', len) == nullptr)
         return false;
@@ -188,9 +182,9 @@ BagReader::BagReader(const std::string& path) : path_(path) {
     }
     if (op_of(header) != kOpBagHeader)
       throw std::runtime_error("the first record is not the bag header");
-    const std::uint64_t index_pos = u64(need(header, "index_pos", 8).data());
-    const std::uint32_t conn_count = u32(need(header, "conn_count", 4).data());
-    const std::uint32_t chunk_count = u32(need(header, "chunk_count", 4).data());
+    const std::uint64_t index_pos = ld64(need(header, "index_pos", 8).data());
+    const std::uint32_t conn_count = ld32(need(header, "conn_count", 4).data());
+    const std::uint32_t chunk_count = ld32(need(header, "chunk_count", 4).data());
     bool indexed = false;
     if (index_pos == 0 || index_pos >= file_size_) {
       recovery_.note(fmt::format(
@@ -244,7 +238,7 @@ std::size_t BagReader::max_open_chunks() const { return merge_->max_open(); }
 void BagReader::add_connection(std::span<const std::uint8_t> header,
                                std::span<const std::uint8_t> data) {
   BagConnection c;
-  c.id = u32(need(header, "conn", 4).data());
+  c.id = ld32(need(header, "conn", 4).data());
   c.topic = text(need(header, "topic"));
   c.type = text(need(data, "type"));
   c.md5 = text(need(data, "md5sum"));
@@ -267,18 +261,18 @@ void BagReader::read_index(std::uint64_t index_pos, std::uint32_t conn_count,
       add_connection(header, data);
       ++conns_seen;
     } else if (op == kOpChunkInfo) {
-      const std::uint32_t n = u32(need(header, "count", 4).data());
+      const std::uint32_t n = ld32(need(header, "count", 4).data());
       if (data.size() / 8 < n) throw std::runtime_error("chunk info shorter than its count");
       detail::ChunkRef c;
-      c.pos = u64(need(header, "chunk_pos", 8).data());
+      c.pos = ld64(need(header, "chunk_pos", 8).data());
       c.start = ros_time(need(header, "start_time", 8).data());
       c.end = ros_time(need(header, "end_time", 8).data());
       if (c.pos < kMagicBytes || c.pos >= index_pos)
         throw std::runtime_error(fmt::format("chunk info points at byte {}", c.pos));
       for (std::uint32_t i = 0; i < n; ++i) {
-        const std::uint32_t count = u32(data.data() + 8 * i + 4);
+        const std::uint32_t count = ld32(data.data() + 8 * i + 4);
         c.messages += count;
-        auto it = connections_.find(u32(data.data() + 8 * i));
+        auto it = connections_.find(ld32(data.data() + 8 * i));
         if (it != connections_.end()) it->second.messages += count;
       }
       begin_ns_ = any_time ? std::min(begin_ns_, c.start) : c.start;
@@ -314,7 +308,7 @@ std::uint64_t BagReader::find_chunk_record(std::uint64_t from) const {
       const auto hit = static_cast<std::size_t>(it - block.begin());
       if (lo + hit >= pos + kBlock) break;  // the next block finds it
       for (std::size_t p = hit >= 4 ? hit - 4 : 0;; --p) {
-        const std::uint32_t hl = p + 4 <= n ? u32(block.data() + p) : 0;
+        const std::uint32_t hl = p + 4 <= n ? ld32(block.data() + p) : 0;
         if (lo + p >= from && hl >= 12 && hl <= kMaxHeaderBytes &&
             p + 4 + hl >= hit + sizeof kOpField) {
           bool ok = false;
@@ -394,7 +388,7 @@ void BagReader::scan(std::uint64_t from, std::vector<detail::ChunkRef>& chunks) 
             add_connection(rec.header, rec.data);
           } else if (rop == kOpMessage) {
             const TimeNs t = ros_time(need(rec.header, "time", 8).data());
-            ++counts[u32(need(rec.header, "conn", 4).data())];
+            ++counts[ld32(need(rec.header, "conn", 4).data())];
             c.start = any ? std::min(c.start, t) : t;
             c.end = any ? std::max(c.end, t) : t;
             any = true;
@@ -459,7 +453,7 @@ std::size_t BagReader::read_chunk(const detail::ChunkRef& c, detail::Bytes& buf)
                            : read_whole_record_header(*file_, c.pos, header);
   if (op_of(header) != kOpChunk) throw std::runtime_error("not a chunk record");
   const std::string compression = text(need(header, "compression"));
-  const std::uint32_t size = u32(need(header, "size", 4).data());
+  const std::uint32_t size = ld32(need(header, "size", 4).data());
   if (size > kMaxChunkBytes)
     throw std::runtime_error(fmt::format("chunk size {} is implausible", size));
   const std::size_t avail = cut ? static_cast<std::size_t>(c.len) : r.data_len;
@@ -493,7 +487,7 @@ void BagReader::load(const detail::ChunkRef& c, detail::LoadedChunk& out) {
       const std::uint8_t op = op_of(r.header);
       if (op == kOpMessage) {
         ++found;
-        const std::uint32_t conn = u32(need(r.header, "conn", 4).data());
+        const std::uint32_t conn = ld32(need(r.header, "conn", 4).data());
         if (connections_.count(conn) == 0) {
           ++unknown;
         } else if (select_all_ || std::binary_search(selected_.begin(), selected_.end(), conn)) {

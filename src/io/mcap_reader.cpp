@@ -15,11 +15,16 @@
 
 #include "chunk_merge.hpp"
 #include "decompress.hpp"
+#include "le_bytes.hpp"
 #include "posix_file.hpp"
 
 namespace aquaev::io {
 
 namespace {
+
+using detail::ld16;
+using detail::ld32;
+using detail::ld64;
 
 constexpr std::uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
 enum Op : std::uint8_t {
@@ -48,21 +53,6 @@ constexpr std::uint64_t kRunBytes = 4ull << 20;
 /// for a cut chunk, the bytes of it in the file; a run's is its byte length.
 constexpr std::uint32_t kRun = 1, kCut = 2;
 
-std::uint16_t u16(const std::uint8_t* p) {
-  std::uint16_t v;
-  std::memcpy(&v, p, 2);
-  return v;
-}
-std::uint32_t u32(const std::uint8_t* p) {
-  std::uint32_t v;
-  std::memcpy(&v, p, 4);
-  return v;
-}
-std::uint64_t u64(const std::uint8_t* p) {
-  std::uint64_t v;
-  std::memcpy(&v, p, 8);
-  return v;
-}
 TimeNs as_time(std::uint64_t t) { return static_cast<TimeNs>(t); }
 
 /// A bounds-checked cursor over one record's content.
@@ -76,9 +66,9 @@ class Fields {
     at_ += static_cast<std::size_t>(n);
     return p;
   }
-  std::uint16_t u16v() { return u16(take(2)); }
-  std::uint32_t u32v() { return u32(take(4)); }
-  std::uint64_t u64v() { return u64(take(8)); }
+  std::uint16_t u16v() { return ld16(take(2)); }
+  std::uint32_t u32v() { return ld32(take(4)); }
+  std::uint64_t u64v() { return ld64(take(8)); }
   std::span<const std::uint8_t> bytes32() {
     const std::uint32_t n = u32v();
     return {take(n), n};
@@ -100,12 +90,12 @@ template <class F>
 void walk(std::span<const std::uint8_t> recs, bool cut, F&& f) {
   for (std::size_t at = 0; at < recs.size();) {
     if (recs.size() - at < kRecordHead ||
-        u64(recs.data() + at + 1) > recs.size() - at - kRecordHead) {
+        ld64(recs.data() + at + 1) > recs.size() - at - kRecordHead) {
       if (cut) return;
       throw std::runtime_error(fmt::format("record at offset {} runs past the chunk's end", at));
     }
     const std::uint8_t op = recs[at];
-    const auto len = static_cast<std::size_t>(u64(recs.data() + at + 1));
+    const auto len = static_cast<std::size_t>(ld64(recs.data() + at + 1));
     f(op, recs.subspan(at + kRecordHead, len));
     at += kRecordHead + len;
   }
@@ -144,7 +134,7 @@ McapReader::McapReader(const std::string& path) : path_(path) {
     if (file_size_ < sizeof head)
       throw InputError(fmt::format("{}: the MCAP file is cut off inside its header", path));
     file_->read_at(0, head, sizeof head);
-    const std::uint64_t hlen = u64(head + sizeof kMagic + 1);
+    const std::uint64_t hlen = ld64(head + sizeof kMagic + 1);
     if (head[sizeof kMagic] != kHeader || hlen > kMaxRecordBytes ||
         hlen > file_size_ - sizeof head) {
       throw InputError(fmt::format(
@@ -244,13 +234,13 @@ bool McapReader::read_summary(std::uint64_t data_start, std::vector<detail::Chun
   const std::uint64_t footer_at = file_size_ - sizeof tail;
   file_->read_at(footer_at, tail, sizeof tail);
   if (std::memcmp(tail + kFooterRecord, kMagic, sizeof kMagic) != 0 || tail[0] != kFooter ||
-      u64(tail + 1) != 20) {
+      ld64(tail + 1) != 20) {
     recovery_.note("no footer (the recording was cut off or not closed): read by scanning");
     return false;
   }
-  const std::uint64_t summary_start = u64(tail + kRecordHead);
-  const std::uint64_t offsets_start = u64(tail + kRecordHead + 8);
-  const std::uint32_t summary_crc = u32(tail + kRecordHead + 16);
+  const std::uint64_t summary_start = ld64(tail + kRecordHead);
+  const std::uint64_t offsets_start = ld64(tail + kRecordHead + 8);
+  const std::uint32_t summary_crc = ld32(tail + kRecordHead + 16);
   if (summary_start == 0) return false;  // a valid file without a summary: scan
   if (summary_start < data_start || summary_start > footer_at)
     throw std::runtime_error(
@@ -299,8 +289,8 @@ bool McapReader::read_summary(std::uint64_t data_start, std::vector<detail::Chun
            const auto counts = f.bytes32();
            if (counts.size() % 10 != 0) throw std::runtime_error("statistics counts cut short");
            for (std::size_t i = 0; i < counts.size(); i += 10) {
-             auto it = channels_.find(u16(counts.data() + i));
-             if (it != channels_.end()) it->second.messages = u64(counts.data() + i + 2);
+             auto it = channels_.find(ld16(counts.data() + i));
+             if (it != channels_.end()) it->second.messages = ld64(counts.data() + i + 2);
            }
            counts_known_ = !counts.empty() || stats_messages == 0;
            have_stats = true;
@@ -335,7 +325,7 @@ std::uint64_t McapReader::resync(std::uint64_t from, std::uint64_t end) const {
     for (std::size_t i = 0; i < std::min(kBlock, n); ++i) {
       const std::uint8_t op = block[i];
       if ((op != kChunk && op != kMessage && op != kDataEnd) || n - i < kRecordHead) continue;
-      const std::uint64_t len = u64(block.data() + i + 1);
+      const std::uint64_t len = ld64(block.data() + i + 1);
       const std::uint64_t at = pos + i;
       if (len > end - at - kRecordHead) continue;
       if (op == kDataEnd) {
@@ -345,25 +335,25 @@ std::uint64_t McapReader::resync(std::uint64_t from, std::uint64_t end) const {
       if (op == kChunk) {
         if (len < kChunkFixed + 12 || n - i < kRecordHead + kChunkFixed + 4) continue;
         const std::uint8_t* c = block.data() + i + kRecordHead;
-        const std::uint32_t comp_len = u32(c + kChunkFixed);
-        if (u64(c + 16) > kMaxChunkBytes || comp_len > 4 ||
+        const std::uint32_t comp_len = ld32(c + kChunkFixed);
+        if (ld64(c + 16) > kMaxChunkBytes || comp_len > 4 ||
             n - i < kRecordHead + kChunkFixed + 4 + comp_len + 8)
           continue;
         const std::string_view comp(reinterpret_cast<const char*>(c + kChunkFixed + 4), comp_len);
         if (comp != "" && comp != "lz4" && comp != "zstd") continue;
-        if (u64(c + kChunkFixed + 4 + comp_len) == len - kChunkFixed - 4 - comp_len - 8) return at;
+        if (ld64(c + kChunkFixed + 4 + comp_len) == len - kChunkFixed - 4 - comp_len - 8) return at;
         continue;
       }
       // A message: a known channel, a plausible length, and a record (or the end) after it.
       if (len < kMessageHead || len > kMaxRecordBytes || n - i < kRecordHead + 2 ||
-          channels_.count(u16(block.data() + i + kRecordHead)) == 0)
+          channels_.count(ld16(block.data() + i + kRecordHead)) == 0)
         continue;
       const std::uint64_t after = at + kRecordHead + len;
       if (after == end) return at;
       if (end - after < kRecordHead) continue;
       file_->read_at(after, next_head, kRecordHead);
       const std::uint8_t nop = next_head[0];
-      if (nop >= kHeader && nop <= kDataEnd && u64(next_head + 1) <= end - after - kRecordHead)
+      if (nop >= kHeader && nop <= kDataEnd && ld64(next_head + 1) <= end - after - kRecordHead)
         return at;
     }
   }
@@ -399,11 +389,11 @@ void McapReader::scan(std::uint64_t from, std::vector<detail::ChunkRef>& chunks)
   };
   const auto count_message = [&](std::span<const std::uint8_t> content, detail::ChunkRef& c) {
     if (content.size() < kMessageHead) throw std::runtime_error("Message record cut short");
-    const std::uint16_t ch = u16(content.data());
+    const std::uint16_t ch = ld16(content.data());
     if (channels_.count(ch) == 0)
       throw std::runtime_error(fmt::format("message on channel {}, which no record defines", ch));
     ++counts[ch];
-    seen(c, as_time(u64(content.data() + 6)));
+    seen(c, as_time(ld64(content.data() + 6)));
   };
 
   std::uint64_t off = from;
@@ -417,7 +407,7 @@ void McapReader::scan(std::uint64_t from, std::vector<detail::ChunkRef>& chunks)
     }
     const auto head = win.get(off, kRecordHead);
     const std::uint8_t op = head[0];
-    const std::uint64_t len = u64(head.data() + 1);
+    const std::uint64_t len = ld64(head.data() + 1);
     if (op == 0 || (op > kDataEnd && op < 0x80) || op == kHeader) {
       off = damaged(off, fmt::format("opcode {:#04x}", op));
       continue;
@@ -528,15 +518,15 @@ std::span<const std::uint8_t> McapReader::read_records(const detail::ChunkRef& c
   std::uint8_t h[kRecordHead + kChunkFixed + 4];
   if (c.len < sizeof h) throw std::runtime_error("the chunk record is cut off inside its header");
   file_->read_at(c.pos, h, sizeof h);
-  const std::uint64_t len = u64(h + 1);
+  const std::uint64_t len = ld64(h + 1);
   if (h[0] != kChunk) throw std::runtime_error("not a Chunk record");
   if (!cut && kRecordHead + len != c.len)
     throw std::runtime_error(
         fmt::format("the chunk's length {} differs from its index ({})", kRecordHead + len, c.len));
   const std::uint8_t* f = h + kRecordHead;
-  const std::uint64_t size = u64(f + 16);
-  const std::uint32_t crc = u32(f + 24);
-  const std::uint32_t comp_len = u32(f + kChunkFixed);
+  const std::uint64_t size = ld64(f + 16);
+  const std::uint32_t crc = ld32(f + 24);
+  const std::uint32_t comp_len = ld32(f + kChunkFixed);
   if (size > kMaxChunkBytes)
     throw std::runtime_error(fmt::format("chunk size {} is implausible", size));
   if (comp_len > 64 || sizeof h + comp_len + 8 > c.len)
@@ -544,7 +534,7 @@ std::span<const std::uint8_t> McapReader::read_records(const detail::ChunkRef& c
   std::uint8_t rest[64 + 8];
   file_->read_at(c.pos + sizeof h, rest, comp_len + 8);
   const std::string codec(reinterpret_cast<const char*>(rest), comp_len);
-  const std::uint64_t records_len = u64(rest + comp_len);
+  const std::uint64_t records_len = ld64(rest + comp_len);
   const std::uint64_t records_at = c.pos + sizeof h + comp_len + 8;
   if (records_len != len - kChunkFixed - 4 - comp_len - 8)
     throw std::runtime_error("the chunk's records length disagrees with its record length");
@@ -579,13 +569,13 @@ void McapReader::load(const detail::ChunkRef& c, detail::LoadedChunk& out) {
         return;
       }
       if (r.size() < kMessageHead) throw std::runtime_error("Message record cut short");
-      const std::uint16_t ch = u16(r.data());
+      const std::uint16_t ch = ld16(r.data());
       if (channels_.count(ch) == 0) {
         ++unknown;
         return;
       }
       if (!selected_.empty() && !selected_[ch]) return;
-      out.entries.push_back({as_time(u64(r.data() + 6)), ch,
+      out.entries.push_back({as_time(ld64(r.data() + 6)), ch,
                              static_cast<std::uint32_t>(r.data() + kMessageHead - out.buf.data()),
                              static_cast<std::uint32_t>(r.size() - kMessageHead)});
     });

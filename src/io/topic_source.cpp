@@ -18,19 +18,6 @@
 
 namespace aquaev::io::detail {
 
-const MessageCodec& ros1_codec() {
-  static const MessageCodec c{
-      &rosmsg::decode_event_array,  &rosmsg::parse_event_packet,       &rosmsg::decode_imu,
-      &rosmsg::decode_pose_stamped, &rosmsg::decode_transform_stamped, &rosmsg::decode_odometry};
-  return c;
-}
-const MessageCodec& cdr_codec() {
-  static const MessageCodec c{
-      &cdr::decode_event_array,  &cdr::parse_event_packet,       &cdr::decode_imu,
-      &cdr::decode_pose_stamped, &cdr::decode_transform_stamped, &cdr::decode_odometry};
-  return c;
-}
-
 std::vector<std::string> recovery_warnings(const RecoveryReport& r) {
   std::vector<std::string> w = r.notes;
   if (r.damaged_chunks > 0 || r.lost_messages > 0 || r.skipped_bytes > 0 ||
@@ -53,31 +40,6 @@ std::string describe_topics(const TopicMap& topics) {
     s += fmt::format("{}{} ({})", s.empty() ? "" : ", ", name, t.type);
   return s.empty() ? "none" : s;
 }
-
-/// Decodes one event message into out (appending); returns the stated sensor size via w/h.
-struct EventDecoder {
-  Kind kind = Kind::kUnknown;
-  rosmsg::PacketDecoder packet;
-  void decode(const MessageCodec& codec, std::span<const std::uint8_t> bytes, EventArray& out,
-              bool drop, std::uint32_t& w, std::uint32_t& h, std::uint64_t& out_of_bounds,
-              std::string* encoding = nullptr) {
-    if (kind == Kind::kEventArray) {
-      const std::size_t from = out.size();
-      const auto info = codec.event_array(bytes, out);
-      w = info.width;
-      h = info.height;
-      if (drop) out_of_bounds += drop_out_of_bounds(out, from, w, h);
-    } else {
-      const auto p = codec.event_packet(bytes);
-      w = p.width;
-      h = p.height;
-      const std::uint64_t before = packet.counts().out_of_bounds;
-      packet.decode(p, out, drop);
-      out_of_bounds += packet.counts().out_of_bounds - before;
-      if (encoding != nullptr) *encoding = p.encoding;
-    }
-  }
-};
 
 class TopicSource final : public PacketizedSource {
  public:
@@ -103,11 +65,9 @@ class TopicSource final : public PacketizedSource {
   }
 
  private:
-  enum Role { kLeft = 0, kRight = 1, kImu = 2, kGt = 3 };
   struct Stream {
-    Role role;
     std::string topic;
-    EventDecoder events;
+    RosStream feed;
   };
 
   void setup() {
@@ -144,7 +104,7 @@ class TopicSource final : public PacketizedSource {
         throw InputError(fmt::format("{}: no event topic; the bag has: {}", path_, listing));
     }
     const auto& lt = require(left, "event", rosmsg::is_event_kind);
-    add_stream(left, kLeft, lt.kind);
+    add_stream(left, StreamRole::kLeft, lt.kind);
     info_.left_name = left;
 
     // Right events (optional: absent = monocular).
@@ -157,7 +117,7 @@ class TopicSource final : public PacketizedSource {
     }
     if (!right.empty()) {
       const auto& rt = require(right, "event", rosmsg::is_event_kind);
-      add_stream(right, kRight, rt.kind);
+      add_stream(right, StreamRole::kRight, rt.kind);
       info_.right_name = right;
     }
 
@@ -169,7 +129,7 @@ class TopicSource final : public PacketizedSource {
     }
     if (!imu.empty()) {
       require(imu, "IMU", [](Kind k) { return k == Kind::kImu; });
-      add_stream(imu, kImu, Kind::kImu);
+      add_stream(imu, StreamRole::kImu, Kind::kImu);
       info_.imu_name = imu;
     }
 
@@ -179,7 +139,7 @@ class TopicSource final : public PacketizedSource {
     if (gt == "none") gt.clear();
     if (!gt.empty()) {
       const auto& g = require(gt, "ground-truth pose", rosmsg::is_pose_kind);
-      add_stream(gt, kGt, g.kind);
+      add_stream(gt, StreamRole::kGroundTruth, g.kind);
       info_.gt_name = gt;
     }
 
@@ -227,10 +187,8 @@ class TopicSource final : public PacketizedSource {
     return poses.front();
   }
 
-  void add_stream(const std::string& topic, Role role, Kind kind) {
-    Stream s{role, topic, {}};
-    s.events.kind = kind;
-    streams_.emplace(topic, std::move(s));
+  void add_stream(const std::string& topic, StreamRole role, Kind kind) {
+    streams_.emplace(topic, Stream{topic, RosStream(role, kind, codec_)});
   }
 
   /// The sensor size from the first left message (a second reader: playback has not started).
@@ -243,16 +201,13 @@ class TopicSource final : public PacketizedSource {
     auto scan = stream_->reopen();
     scan->select(left_conns);
     StreamMessage m;
-    EventDecoder first;
-    first.kind = kind;
+    EventDecoder first(kind, codec_);
     EventArray events;
     for (int tries = 0; tries < 100 && scan->next(m); ++tries) {
-      std::uint32_t w = 0, h = 0;
-      std::uint64_t oob = 0;
-      first.decode(codec_, m.data, events, false, w, h, oob);
+      const EventMessageInfo msg = first.decode(m.data, events, false);
       if (tries == 0) {
-        info_.width = static_cast<int>(w);
-        info_.height = static_cast<int>(h);
+        info_.width = static_cast<int>(msg.width);
+        info_.height = static_cast<int>(msg.height);
       }
       if (!events.empty()) break;
     }
@@ -281,35 +236,11 @@ class TopicSource final : public PacketizedSource {
     if (it == by_conn_.end()) return true;  // not selected (a reader that cannot filter)
     Stream& s = *it->second;
     try {
-      dispatch(s, m.data);
+      s.feed.push(m.data, *pk_, opt_.drop_out_of_bounds);
     } catch (const std::exception& e) {
       throw InputError(fmt::format("{}: topic {}: {}", path_, s.topic, e.what()));
     }
     return true;
-  }
-
-  void dispatch(Stream& s, std::span<const std::uint8_t> bytes) {
-    pk_->count_message();
-    switch (s.role) {
-      case kLeft:
-      case kRight: {
-        scratch_.clear();
-        std::uint32_t w = 0, h = 0;
-        std::uint64_t oob = 0;
-        s.events.decode(codec_, bytes, scratch_, opt_.drop_out_of_bounds, w, h, oob);
-        pk_->count_out_of_bounds(oob);
-        if (scratch_.empty()) pk_->count_empty_message();
-        pk_->add_events(s.role == kLeft ? 0 : 1, scratch_);
-        if (s.role == kLeft) pk_->end_left_message();
-        break;
-      }
-      case kImu:
-        pk_->add_imu(codec_.imu(bytes));
-        break;
-      case kGt:
-        pk_->add_pose(codec_.pose(s.events.kind, bytes));
-        break;
-    }
   }
 
   std::string path_, format_;
@@ -318,7 +249,6 @@ class TopicSource final : public PacketizedSource {
   std::unique_ptr<MessageStream> stream_;
   std::map<std::string, Stream> streams_;
   std::map<std::uint32_t, Stream*> by_conn_;
-  EventArray scratch_;
 };
 
 }  // namespace
@@ -349,16 +279,13 @@ InputSummary inspect_topics(MessageStream& stream, const MessageCodec& codec,
     ts.decoded = t.kind != Kind::kUnknown;
     ts.is_events = rosmsg::is_event_kind(t.kind);
     sum.topics.push_back(ts);
-    EventDecoder d;
-    d.kind = t.kind;
-    decoders.push_back(std::move(d));
+    decoders.emplace_back(t.kind, codec);
     encodings.emplace_back();
   }
   sum.t_begin_ns = stream.begin_ns();
   sum.t_end_ns = stream.end_ns();
   EventArray events;
   StreamMessage m;
-  std::string encoding;
   while (stream.next(m)) {
     const auto at = by_conn.find(m.conn);
     if (at == by_conn.end()) continue;
@@ -369,21 +296,21 @@ InputSummary inspect_topics(MessageStream& stream, const MessageCodec& codec,
     ts.t_last_ns = std::max(ts.t_last_ns, t);
     ++ts.messages;
     ++sum.messages;
-    const Kind kind = decoders[i].kind;
+    const Kind kind = decoders[i].kind();
     if (kind == Kind::kUnknown) continue;
     try {
       if (rosmsg::is_event_kind(kind)) {
         events.clear();
-        std::uint32_t w = 0, h = 0;
-        decoders[i].decode(codec, m.data, events, true, w, h, ts.out_of_bounds, &encoding);
-        if (kind == Kind::kEventPacket) encodings[i].insert(encoding);
-        if (w > 0) {
-          ts.width = static_cast<int>(w);
-          ts.height = static_cast<int>(h);
+        const EventMessageInfo info = decoders[i].decode(m.data, events, true);
+        ts.out_of_bounds += info.out_of_bounds;
+        if (kind == Kind::kEventPacket) encodings[i].insert(info.encoding);
+        if (info.width > 0) {
+          ts.width = static_cast<int>(info.width);
+          ts.height = static_cast<int>(info.height);
         }
         if (events.empty()) ++ts.empty_messages;
         tally_events(events, ts, /*infer_size=*/false);
-        if (kind == Kind::kEventPacket) ts.triggers = decoders[i].packet.counts().triggers;
+        if (kind == Kind::kEventPacket) ts.triggers = decoders[i].packet_counts().triggers;
       } else {
         const TimeNs ts_ns =
             kind == Kind::kImu ? codec.imu(m.data).t_ns : codec.pose(kind, m.data).t_ns;

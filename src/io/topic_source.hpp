@@ -2,7 +2,8 @@
 /// \file Internal: the EventSource and the inspect summary of any recording made of topics (a ROS1
 /// bag, a rosbag2 folder): topic selection (left / right / IMU / ground truth), decoding by
 /// message kind and serialisation (ROS1 or CDR), the Packetizer. The readers only list topics and
-/// hand out messages (MessageStream).
+/// hand out messages (MessageStream); decoding and packetizing is RosStream's (ros_stream.hpp),
+/// the path the live ROS node takes too.
 
 #include <cstdint>
 #include <map>
@@ -15,6 +16,7 @@
 #include "aquaev/io/inspect.hpp"
 #include "aquaev/io/recovery.hpp"
 #include "aquaev/io/ros_messages.hpp"
+#include "aquaev/io/ros_stream.hpp"
 
 namespace aquaev::io::detail {
 
@@ -26,24 +28,6 @@ struct TopicInfo {
   std::uint64_t messages = 0;
 };
 using TopicMap = std::map<std::string, TopicInfo>;
-
-/// The decoders of one serialisation (ROS1 or CDR), by message kind.
-struct MessageCodec {
-  rosmsg::EventArrayInfo (*event_array)(std::span<const std::uint8_t>, EventArray&);
-  rosmsg::EventPacket (*event_packet)(std::span<const std::uint8_t>);
-  ImuSample (*imu)(std::span<const std::uint8_t>);
-  PoseStamped (*pose_stamped)(std::span<const std::uint8_t>);
-  PoseStamped (*transform_stamped)(std::span<const std::uint8_t>);
-  PoseStamped (*odometry)(std::span<const std::uint8_t>);
-  /// The pose of a message of a pose kind.
-  [[nodiscard]] PoseStamped pose(rosmsg::Kind k, std::span<const std::uint8_t> m) const {
-    return k == rosmsg::Kind::kPoseStamped        ? pose_stamped(m)
-           : k == rosmsg::Kind::kTransformStamped ? transform_stamped(m)
-                                                  : odometry(m);
-  }
-};
-const MessageCodec& ros1_codec();
-const MessageCodec& cdr_codec();
 
 /// One message of a MessageStream (data valid until the next next()).
 struct StreamMessage {

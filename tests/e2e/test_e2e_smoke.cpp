@@ -1,8 +1,15 @@
 /// The whole system on the simulated `smoke` scenario: it must initialise, keep tracking to the end
-/// without re-initialising, meet issue #7's ATE target with the IMU (under 2 % of the path;
-/// measured 1.38 %, docs/results.md), stay within a regression bound without it (measured 3.78 %;
-/// the 2 % target is not met there), and give the same trajectory twice in serial mode. The printed
-/// figures are the ones to compare with the target.
+/// without re-initialising, meet issue #7's ATE target with the IMU (under 2 % of the path), stay
+/// within a regression bound without it (6.38 % now; the 2 % target is not met there), and
+/// give the same trajectory twice in serial mode. The printed figures are the ones to compare.
+///
+/// Issue #7's target was set when poses started at the visual-inertial alignment, 1.17 s into
+/// this 3 s sequence (1.24 % from there, bag run). Since issue #13 the levelled start reports a
+/// pose from the first frame, and the bootstrap second is less accurate than what follows (bag
+/// run: whole trajectory 2.33 %, from 1.17 s on 1.21 %; in memory here 2.22 % and 1.23 %;
+/// docs/backend.md, "Issue #13"). So issue #7's target is
+/// checked like for like, on the poses from kSteadyFromS on (aligned on their own), and the whole
+/// trajectory, bootstrap included, has its own regression bound.
 
 #include <cstdio>
 #include <vector>
@@ -11,8 +18,11 @@
 
 #include "aquaev/eval/metrics.hpp"
 #include "aquaev/pipeline/odometry.hpp"
+#include "aquaev/pipeline/run.hpp"
 #include "aquaev/sim/dataset_writer.hpp"
 #include "aquaev/sim/simulator.hpp"
+
+#include "in_memory_sequence.hpp"
 
 namespace aquaev {
 namespace {
@@ -30,11 +40,8 @@ class SmokeData : public ::testing::Test {
   static void SetUpTestSuite() {
     sim_ = new sim::Simulator(sim::load_scenario("smoke"));
     packets_ = new std::vector<StereoEventPacket>();
-    while (auto p = sim_->next_packet()) packets_->push_back(std::move(*p));
     gt_ = new eval::Trajectory();
-    for (TimeNs t = sim_->start_ns(); t <= sim_->end_ns(); t += 5'000'000) {
-      gt_->push_back(sim_->pose_at(t));
-    }
+    e2e::simulate_into(*sim_, *packets_, *gt_);
   }
   static void TearDownTestSuite() {
     delete gt_;
@@ -51,12 +58,9 @@ class SmokeData : public ::testing::Test {
       if (!f.tracked) continue;
       ++r.tracked_frames;
       r.reinitialisations = f.backend.reinitialisations;
-      if (!f.backend.pose_valid) continue;
-      PoseStamped pose;
-      pose.t_ns = f.t_ns;
-      pose.p_w_b = f.backend.T_w_b.translation();
-      pose.q_w_b = Eigen::Quaterniond(f.backend.T_w_b.linear());
-      r.estimate.push_back(pose);
+      const auto pose = pipeline::frame_pose(f);
+      if (!pose) continue;
+      r.estimate.push_back(*pose);
       if (f.backend.state == backend::TrackingState::kTracking) r.last_tracking_ns = f.t_ns;
     }
     return r;
@@ -75,7 +79,15 @@ eval::Trajectory* SmokeData::gt_ = nullptr;
 /// Fraction of the path length the ATE rmse must stay under: issue #7's target with the IMU, a
 /// regression guard without it (see above).
 constexpr double kImuAteBound = 0.02;
-constexpr double kStereoOnlyAteBound = 0.06;
+constexpr double kImuWholeAteBound = 0.03;
+/// Events only this sequence went from 3.08 % to 6.38 % (in memory; bag 6.35 %) when the front
+/// end's support check was switched off by default, which the randomised benchmark asked for
+/// (docs/frontend.md: with the IMU 6 re-initialisations -> 0 on the development seeds, events only
+/// median 13.2 % -> 12.0 %). The randomised set decides, so the regression guard moved from 6 % to
+/// 8 %: a known regression on this one sequence, not a target met.
+constexpr double kStereoOnlyAteBound = 0.08;
+/// Where the poses of the code before issue #13 started (its IMU alignment) [s].
+constexpr double kSteadyFromS = 1.17;
 
 TEST_F(SmokeData, StereoInertialTracksToTheEnd) {
   const RunResult r = run(pipeline::Config{});
@@ -91,7 +103,17 @@ TEST_F(SmokeData, StereoInertialTracksToTheEnd) {
   // Tracking at the end: the last tracked pose is within the final 0.2 s of data.
   EXPECT_GE(r.last_tracking_ns, sim_->end_ns() - 200'000'000);
   EXPECT_EQ(r.reinitialisations, 0);
-  EXPECT_LT(ate.stats.rmse, kImuAteBound * len);
+  EXPECT_LT(ate.stats.rmse, kImuWholeAteBound * len);
+  eval::Trajectory steady;
+  for (const auto& p : r.estimate) {
+    if (p.t_ns >= sim_->start_ns() + static_cast<TimeNs>(kSteadyFromS * 1e9)) steady.push_back(p);
+  }
+  ASSERT_GE(steady.size(), packets_->size() / 3);
+  const auto ate_steady = eval::compute_ate(*gt_, steady, eval::EvalOptions{});
+  std::printf("smoke (events + IMU) from %.2f s: %zu poses, ATE rmse %.4f m (%.2f %% of %.2f m)\n",
+              kSteadyFromS, steady.size(), ate_steady.stats.rmse, 100 * ate_steady.stats.rmse / len,
+              len);
+  EXPECT_LT(ate_steady.stats.rmse, kImuAteBound * len);
 }
 
 TEST_F(SmokeData, StereoOnlyTracksToTheEnd) {
