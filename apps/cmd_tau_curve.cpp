@@ -27,6 +27,7 @@
 
 #include "commands.hpp"
 #include "input_flags.hpp"
+#include "input_warnings.hpp"
 
 namespace aquaev::app {
 namespace {
@@ -60,6 +61,7 @@ class EventFeed {
     }
     source_ = io::open_event_source(a.input, source);
     const auto info = source_->info();
+    warn_about_input(info);
     if (info.width <= 0 || info.height <= 0)
       throw InputError(a.input + ": the input does not state the sensor size");
     if (right_ && !info.has_right) throw InputError(a.input + ": no right camera in the input");
@@ -212,7 +214,7 @@ void add_tau_curve_command(CLI::App& app) {
       "mean gradient and mean coherence (CSV and the paper's Fig. 2 as PNG) with the BO estimate "
       "marked, plus time-surface images.");
   cmd->add_option("--input,-i", a->input,
-                  "Event input (bag, ECD folder, HDF5, Prophesee RAW, AEDAT4)");
+                  "Event input (ROS1 bag, rosbag2, ECD folder, HDF5, Prophesee RAW, AEDAT4)");
   add_input_flags(*cmd, a->input_flags);
   cmd->add_flag("--simulate", a->simulate,
                 "Use the built-in moving-texture stream instead of --input");

@@ -4,7 +4,7 @@ namespace aquaev::app {
 
 void add_input_flags(CLI::App& cmd, InputFlags& f) {
   f.o_format = cmd.add_option("--format", f.format, "Input format (default: input.format, auto)")
-                   ->check(CLI::IsMember({"auto", "rosbag", "ecd", "hdf5", "raw", "aedat4"}));
+                   ->check(CLI::IsMember(io::input_formats()));
   f.o_left = cmd.add_option("--left-topic", f.left_topic,
                             "Left event topic (bag), dataset or stream (AEDAT4: name or id); "
                             "overrides input.left_topic");

@@ -133,7 +133,7 @@ class CameraFileSource final : public PacketizedSource {
       s.dropped_out_of_bounds += c.events.out_of_bounds;
       s.triggers += c.events.triggers;
       s.skipped_words += c.events.before_time + c.events.unknown_words + c.bad_times;
-      s.truncated_bytes += c.truncated_bytes;
+      s.skipped_bytes += c.truncated_bytes;
     }
     return s;
   }

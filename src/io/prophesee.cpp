@@ -110,7 +110,9 @@ void Evt3Decoder::decode(std::span<const std::uint8_t> bytes, const Sink& sink,
         if (!valid_ && have_high_) {
           valid_ = true;
           if (!offset_set_) {
-            offset_ns_ = anchor ? *anchor - static_cast<TimeNs>((high_ | low_) * 1000) : 0;
+            offset_ns_ = anchor ? static_cast<TimeNs>(static_cast<std::uint64_t>(*anchor) -
+                                                      (high_ | low_) * 1000)
+                                : 0;
             offset_set_ = true;
           }
         }

@@ -10,6 +10,7 @@
 #include "aquaev/core/time.hpp"
 
 #include "le_bytes.hpp"
+#include "message_layouts.hpp"
 
 namespace aquaev::io::rosmsg {
 
@@ -134,6 +135,7 @@ class Reader {
     const double x = f64(), y = f64(), z = f64(), w = f64();
     return {w, x, y, z};
   }
+  void skip_f64(std::size_t n) { take(8 * n); }
   [[noreturn]] void fail(std::size_t need) const {
     throw InputError(fmt::format("truncated {} message: {} more bytes needed, {} left", what_, need,
                                  remaining()));
@@ -174,17 +176,6 @@ class Writer {
     time(stamp);
     str(frame);
   }
-  void vec3(const Eigen::Vector3d& v) {
-    f64(v.x());
-    f64(v.y());
-    f64(v.z());
-  }
-  void quat(const Eigen::Quaterniond& q) {
-    f64(q.x());
-    f64(q.y());
-    f64(q.z());
-    f64(q.w());
-  }
 
  private:
   std::vector<std::uint8_t>& out_;
@@ -195,6 +186,10 @@ constexpr std::size_t kDvsEventBytes = 13;  // uint16 x, uint16 y, time ts, bool
 inline bool inside(std::uint32_t x, std::uint32_t y, std::uint32_t w, std::uint32_t h) {
   return x < w && y < h;
 }
+
+/// Event time arithmetic is unsigned 64-bit and wraps, as upstream's decoders compute it (a
+/// time_base or stamp near the range's end in damaged data must not be signed overflow).
+inline TimeNs wrap_time(std::uint64_t a, std::uint64_t b) { return static_cast<TimeNs>(a + b); }
 
 }  // namespace
 
@@ -328,7 +323,6 @@ void PacketDecoder::decode_evt3(const EventPacket& p, EventArray& out, bool drop
 void PacketDecoder::decode_mono(const EventPacket& p, EventArray& out, bool drop) {
   const std::size_t n = p.events.size() / 8;
   const std::uint8_t* b = p.events.data();
-  const auto base = static_cast<TimeNs>(p.time_base);
   out.reserve(out.size() + n);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint64_t v = ld64(b + 8 * i);
@@ -339,7 +333,7 @@ void PacketDecoder::decode_mono(const EventPacket& p, EventArray& out, bool drop
       ++counts_.out_of_bounds;
       continue;
     }
-    out.push_back(Event{base + static_cast<TimeNs>(v & 0xFFFFFFFFull), x, y, pol});
+    out.push_back(Event{wrap_time(p.time_base, v & 0xFFFFFFFFull), x, y, pol});
     ++(pol ? counts_.on : counts_.off);
   }
 }
@@ -347,13 +341,13 @@ void PacketDecoder::decode_mono(const EventPacket& p, EventArray& out, bool drop
 void PacketDecoder::decode_libcaer(const EventPacket& p, EventArray& out, bool drop) {
   const std::size_t n = p.events.size() / 8;
   const std::uint8_t* b = p.events.data();
-  TimeNs high = static_cast<TimeNs>(p.time_base);
+  std::uint64_t high = p.time_base;
   std::uint32_t last_low = 0;
   out.reserve(out.size() + n);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t data = ld32(b + 8 * i);
     const std::uint32_t low = ld32(b + 8 * i + 4) & 0x7FFFFFFFu;  // int32 microseconds
-    if (low < last_low) high += (TimeNs{1} << 31) * 1000;         // rollover inside the packet
+    if (low < last_low) high += (std::uint64_t{1} << 31) * 1000;  // rollover inside the packet
     last_low = low;
     const auto x = static_cast<std::uint16_t>((data >> 17) & 0x7FFF);
     const auto y = static_cast<std::uint16_t>((data >> 2) & 0x7FFF);
@@ -362,7 +356,7 @@ void PacketDecoder::decode_libcaer(const EventPacket& p, EventArray& out, bool d
       ++counts_.out_of_bounds;
       continue;
     }
-    out.push_back(Event{high + static_cast<TimeNs>(low) * 1000, x, y, pol});
+    out.push_back(Event{wrap_time(high, std::uint64_t{low} * 1000), x, y, pol});
     ++(pol ? counts_.on : counts_.off);
   }
 }
@@ -370,7 +364,6 @@ void PacketDecoder::decode_libcaer(const EventPacket& p, EventArray& out, bool d
 void PacketDecoder::decode_libcaer_cmp(const EventPacket& p, EventArray& out, bool drop) {
   const std::size_t n = p.events.size() / 2;
   const std::uint8_t* b = p.events.data();
-  const auto base = static_cast<TimeNs>(p.time_base);
   std::uint64_t high = 0, low = 0;
   std::uint16_t x = 0, base_y = 0;
   bool pol = false;
@@ -380,7 +373,7 @@ void PacketDecoder::decode_libcaer_cmp(const EventPacket& p, EventArray& out, bo
       ++counts_.out_of_bounds;
       return;
     }
-    out.push_back(Event{base + static_cast<TimeNs>((high | low) * 1000), ex, ey, epol});
+    out.push_back(Event{wrap_time(p.time_base, (high | low) * 1000), ex, ey, epol});
     ++(epol ? counts_.on : counts_.off);
   };
   for (std::size_t i = 0; i < n; ++i) {
@@ -420,44 +413,22 @@ void PacketDecoder::decode_libcaer_cmp(const EventPacket& p, EventArray& out, bo
 // ----------------------------------------------------------------------------------
 ImuSample decode_imu(std::span<const std::uint8_t> msg) {
   Reader r(msg, "sensor_msgs/Imu");
-  ImuSample s;
-  s.t_ns = r.header().stamp_ns;
-  r.take(4 * 8 + 9 * 8);  // orientation + covariance
-  s.gyro = r.vec3();
-  r.take(9 * 8);
-  s.acc = r.vec3();
-  r.take(9 * 8);
-  return s;
+  return detail::read_imu(r);
 }
 
 PoseStamped decode_pose_stamped(std::span<const std::uint8_t> msg) {
   Reader r(msg, "geometry_msgs/PoseStamped");
-  PoseStamped p;
-  p.t_ns = r.header().stamp_ns;
-  p.p_w_b = r.vec3();
-  p.q_w_b = r.quat();
-  return p;
+  return detail::read_pose_stamped(r);
 }
 
 PoseStamped decode_transform_stamped(std::span<const std::uint8_t> msg) {
   Reader r(msg, "geometry_msgs/TransformStamped");
-  PoseStamped p;
-  p.t_ns = r.header().stamp_ns;
-  (void)r.str();  // child_frame_id
-  p.p_w_b = r.vec3();
-  p.q_w_b = r.quat();
-  return p;
+  return detail::read_transform_stamped(r);
 }
 
 PoseStamped decode_odometry(std::span<const std::uint8_t> msg) {
   Reader r(msg, "nav_msgs/Odometry");
-  PoseStamped p;
-  p.t_ns = r.header().stamp_ns;
-  (void)r.str();  // child_frame_id
-  p.p_w_b = r.vec3();
-  p.q_w_b = r.quat();
-  r.take(36 * 8 + 6 * 8 + 36 * 8);  // pose covariance, twist, twist covariance
-  return p;
+  return detail::read_odometry(r);
 }
 
 // ---- serialisation
@@ -490,21 +461,14 @@ void serialize_imu(std::vector<std::uint8_t>& out, std::uint32_t seq, std::strin
                    const ImuSample& s) {
   Writer w(out);
   w.header(seq, s.t_ns, frame_id);
-  w.quat(Eigen::Quaterniond::Identity());
-  w.f64(-1.0);  // orientation unknown (REP 145)
-  for (int i = 1; i < 9; ++i) w.f64(0.0);
-  w.vec3(s.gyro);
-  for (int i = 0; i < 9; ++i) w.f64(0.0);
-  w.vec3(s.acc);
-  for (int i = 0; i < 9; ++i) w.f64(0.0);
+  detail::write_imu_body(w, s);
 }
 
 void serialize_pose_stamped(std::vector<std::uint8_t>& out, std::uint32_t seq,
                             std::string_view frame_id, const PoseStamped& p) {
   Writer w(out);
   w.header(seq, p.t_ns, frame_id);
-  w.vec3(p.p_w_b);
-  w.quat(p.q_w_b);
+  detail::write_pose_body(w, p);
 }
 
 void serialize_event_packet(std::vector<std::uint8_t>& out, const EventPacket& p) {

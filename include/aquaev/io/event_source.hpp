@@ -1,6 +1,7 @@
 #pragma once
-/// \file One interface for every event input (ROS1 bag, Event Camera Dataset folder, HDF5,
-/// Prophesee RAW, AEDAT 4.0), chosen by a factory from the input's content or an explicit format.
+/// \file One interface for every event input (ROS1 bag, rosbag2, Event Camera Dataset folder,
+/// HDF5, Prophesee RAW, AEDAT 4.0), chosen by a factory from the input's content or an explicit
+/// format.
 
 #include <cstdint>
 #include <memory>
@@ -15,7 +16,7 @@ namespace aquaev::io {
 
 /// Where to find the streams in an input and how to cut them into packets.
 struct SourceOptions {
-  std::string format = "auto";                      ///< auto | rosbag | ecd | hdf5 | raw | aedat4
+  std::string format = "auto";  ///< auto | rosbag | rosbag2 | ecd | hdf5 | raw | aedat4
   std::string left_topic = "/davis_left/events";    ///< "" = the first event topic (bags)
   std::string right_topic = "/davis_right/events";  ///< "" for monocular input; absent in the
                                                     ///< input = monocular (said in info());
@@ -44,6 +45,7 @@ struct SourceOptions {
     params::choice(v, "format", format,
                    {{"auto", std::string("auto")},
                     {"rosbag", std::string("rosbag")},
+                    {"rosbag2", std::string("rosbag2")},
                     {"ecd", std::string("ecd")},
                     {"hdf5", std::string("hdf5")},
                     {"raw", std::string("raw")},
@@ -76,6 +78,9 @@ struct SourceInfo {
   std::string left_name, right_name, imu_name, gt_name;
   /// One line for people: what was found and chosen, "monocular" when there is no right stream.
   std::string summary;
+  /// Problems found on opening, one line each (no index, a cut-off file, damaged chunks...);
+  /// empty for an intact input. Damage found later is counted in SourceStats.
+  std::vector<std::string> warnings;
 };
 
 /// Counted problems: never silent, never fatal unless the data is unusable.
@@ -94,7 +99,10 @@ struct SourceStats {
   std::uint64_t skipped_words = 0;     ///< undecodable units: unknown EVT words, events before
                                        ///< the first full time stamp, AEDAT4 elements whose time
                                        ///< does not fit
-  std::uint64_t truncated_bytes = 0;   ///< a cut file's tail that could not be decoded
+  std::uint64_t damaged_chunks = 0;    ///< chunks / records of the input skipped as unreadable
+  std::uint64_t lost_messages = 0;     ///< messages an index lists in the skipped chunks
+  std::uint64_t skipped_bytes = 0;     ///< input bytes not read or not decoded: damage, garbage,
+                                       ///< a cut-off tail (a word or packet the file ends inside)
 };
 
 /// A lazy stream of stereo packets. Memory does not grow with the input's length.
@@ -107,8 +115,12 @@ class EventSource {
   [[nodiscard]] virtual SourceStats stats() const = 0;
 };
 
-/// Opens `path` (a bag file, an ECD folder, an HDF5, Prophesee RAW or AEDAT4 file). Throws
-/// InputError with a clear message (e.g. a missing topic lists the topics that exist).
+/// The values of SourceOptions::format: "auto", then the readers' formats.
+const std::vector<std::string>& input_formats();
+
+/// Opens `path` (a ROS1 bag, a rosbag2 folder or file, an ECD folder, an HDF5, Prophesee RAW or
+/// AEDAT4 file). Throws InputError with a clear message (e.g. a missing topic lists the topics
+/// that exist).
 std::unique_ptr<EventSource> open_event_source(const std::string& path,
                                                const SourceOptions& options);
 

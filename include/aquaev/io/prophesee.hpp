@@ -67,10 +67,15 @@ class Evt3Decoder {
               std::optional<TimeNs> anchor = std::nullopt);
   /// True once a full time stamp was seen.
   [[nodiscard]] bool has_time() const { return valid_; }
-  /// The current time [ns] (valid when has_time()).
+  /// The current time [ns] (valid when has_time()). Unsigned 64-bit arithmetic that wraps, as
+  /// upstream's decoders compute it (an anchor near the range's end in damaged data must not be
+  /// signed overflow).
   [[nodiscard]] TimeNs now_ns() const {
-    return static_cast<TimeNs>((high_ | low_) * 1000) + offset_ns_;
+    return static_cast<TimeNs>((high_ | low_) * 1000 + static_cast<std::uint64_t>(offset_ns_));
   }
+  /// The anchor minus the first valid sensor time [ns] (0 until it is set, or without an
+  /// anchor), so sensor time = event time - this.
+  [[nodiscard]] std::int64_t offset_ns() const { return offset_ns_; }
 
  private:
   bool valid_ = false;

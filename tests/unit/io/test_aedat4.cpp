@@ -224,7 +224,7 @@ TEST(Aedat4, UnclosedRecordingIsReadToItsLastCompletePacket) {
   ASSERT_FALSE(o.error) << o.what;
   EXPECT_GT(o.events, w.events.size() / 2);
   EXPECT_LT(o.events, w.events.size() + 1);
-  EXPECT_GT(o.stats.truncated_bytes, 0u);
+  EXPECT_GT(o.stats.skipped_bytes, 0u);
   const InputSummary s = inspect_input(path);
   ASSERT_FALSE(s.notes.empty());
   EXPECT_NE(s.notes.front().find("ends inside a packet"), std::string::npos) << s.notes.front();
@@ -307,7 +307,7 @@ TEST_P(Aedat4Corruption, HundredTruncationsGiveAnErrorOrAPartialReadWithCountedL
     // A cut before the data table: packets are read to the cut, a cut packet is counted. A cut
     // inside the table loses only the table (every packet is read).
     if (b.size() < packets_end_) {
-      EXPECT_TRUE(o.stats.truncated_bytes > 0 || o.events < w_.events.size()) << trial;
+      EXPECT_TRUE(o.stats.skipped_bytes > 0 || o.events < w_.events.size()) << trial;
     } else {
       EXPECT_EQ(o.events, w_.events.size()) << trial;
     }
@@ -370,7 +370,7 @@ TEST_P(Aedat4Corruption, HundredAbsurdLengthsAreErrors) {
     std::memcpy(b.data() + at, &v, 4);
     test::spill(dir_.file("a.aedat4"), b, b.size());
     const test::Outcome o = test::drain(dir_.file("a.aedat4"));
-    EXPECT_TRUE(o.error || o.stats.truncated_bytes > 0) << "trial " << trial << " at " << at;
+    EXPECT_TRUE(o.error || o.stats.skipped_bytes > 0) << "trial " << trial << " at " << at;
     errors += o.error ? 1 : 0;
     EXPECT_LE(o.events, w_.events.size());
   }

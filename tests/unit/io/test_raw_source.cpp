@@ -72,7 +72,7 @@ TEST(RawSource, EveryEncodingReadsBackWithSizeAndTriggers) {
     const EventArray got = drain_events(path, &st);
     EXPECT_EQ(got, ev);
     EXPECT_EQ(st.triggers, 3u);
-    EXPECT_EQ(st.skipped_words + st.truncated_bytes + st.dropped_late_events, 0u);
+    EXPECT_EQ(st.skipped_words + st.skipped_bytes + st.dropped_late_events, 0u);
     const InputSummary s = inspect_input(path);
     ASSERT_EQ(s.topics.size(), 1u);
     EXPECT_EQ(s.format, "raw");
@@ -191,7 +191,7 @@ TEST_F(RawCorruption, HundredTruncationsGiveAnErrorOrAPartialReadWithCountedLoss
     ++partial;
     // an odd cut inside the 16-bit words leaves one byte, counted
     if (b.size() >= header_.size()) {
-      EXPECT_EQ(o.stats.truncated_bytes, (b.size() - header_.size()) % 2) << "trial " << trial;
+      EXPECT_EQ(o.stats.skipped_bytes, (b.size() - header_.size()) % 2) << "trial " << trial;
     }
   }
   EXPECT_GT(partial, 80);
