@@ -51,8 +51,11 @@ frontend:
     epipolar_offset:
       enabled: true
       search_px: 8.0
-      alpha: 0.1
-      min_votes: 20
+      bin_px: 0.25
+      alpha: 0.05
+      min_votes: 50.0
+      peak_px: 0.75
+      peak_ratio: 3.0
     klt:
       win_size: 11
       max_level: 2

@@ -2,6 +2,7 @@
 aquaev_add_library(frontend
   SOURCES
     disparity_prior.cpp
+    epipolar_offset.cpp
     feature_tracker.cpp
     frontend.cpp
     pyramid.cpp

@@ -20,7 +20,7 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& t) {
 }  // namespace
 
 StereoMatcher::StereoMatcher(const StereoOptions& options, const StereoRig& rig)
-    : opt_(options), rig_(rig) {
+    : opt_(options), rig_(rig), offset_(options.epipolar_offset) {
   E_ = skew(rig_.T_cr_cl.translation()) * rig_.T_cr_cl.linear();
 }
 
@@ -119,8 +119,6 @@ std::vector<StereoMatch> StereoMatcher::match(const std::vector<StereoQuery>& qu
 
   const double eps2 = opt_.eps_fb_px * opt_.eps_fb_px;
   const auto& eo = opt_.epipolar_offset;
-  std::vector<double> votes;
-  votes.reserve(n);
   std::vector<std::uint64_t> ids;
   std::vector<Eigen::Vector2f> d_acc;
   ids.reserve(n);
@@ -143,12 +141,13 @@ std::vector<StereoMatch> StereoMatcher::match(const std::vector<StereoQuery>& qu
       // (along the line's normal: the distance drops by exactly the offset).
       Eigen::Vector2d normal;
       if (const auto d = epipolar_distance_px(queries[i].xn_left, xn_r, &normal)) {
-        if (std::abs(*d - offset_px_) <= eo.search_px) votes.push_back(*d);
-        xn_r -= (offset_px_ / rig_.right->fx()) * normal;
+        offset_.vote(*d);
+        xn_r -= (offset_.offset_px() / rig_.right->fx()) * normal;
       }
     }
     Eigen::Vector2d uv_r_out = uv_r;  // the right pixel of the corrected point
-    if (eo.enabled && offset_px_ != 0.0 && !rig_.right->project(xn_r.homogeneous(), uv_r_out)) {
+    if (eo.enabled && offset_.offset_px() != 0.0 &&
+        !rig_.right->project(xn_r.homogeneous(), uv_r_out)) {
       ++stats.gate_rejected;
       continue;
     }
@@ -164,26 +163,16 @@ std::vector<StereoMatch> StereoMatcher::match(const std::vector<StereoQuery>& qu
     d_acc.emplace_back(pl[i].x - pr[i].x, pl[i].y - pr[i].y);  // Eq. 17
   }
   stats.matched = static_cast<int>(ids.size());
-  if (eo.enabled) update_offset(votes, stats);
+  if (eo.enabled) {
+    offset_.end_frame();  // the estimate applies from the next frame on
+    stats.epipolar_votes = offset_.frame_votes();
+    stats.epipolar_offset_px = offset_.offset_px();
+  }
 
   sw.lap();
   prior_.update(ids, d_acc);  // D_k for the next frame
   stats.prior_ms += sw.lap();
   return out;
-}
-
-void StereoMatcher::update_offset(std::vector<double>& votes, StereoStats& stats) {
-  const auto& eo = opt_.epipolar_offset;
-  stats.epipolar_votes = static_cast<int>(votes.size());
-  if (static_cast<int>(votes.size()) >= eo.min_votes) {
-    const auto mid = votes.begin() + static_cast<std::ptrdiff_t>(votes.size() / 2);
-    std::nth_element(votes.begin(), mid, votes.end());
-    // A running mean over the first 1/alpha frames, then an exponential low-pass.
-    ++offset_updates_;
-    const double w = std::max(eo.alpha, 1.0 / offset_updates_);
-    offset_px_ = std::clamp(offset_px_ + w * (*mid - offset_px_), -eo.search_px, eo.search_px);
-  }
-  stats.epipolar_offset_px = offset_px_;
 }
 
 }  // namespace aquaev::frontend

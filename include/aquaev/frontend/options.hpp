@@ -99,18 +99,25 @@ enum class PriorMode { kAdaptive, kNone };
 /// corrected by it (docs/frontend.md).
 struct EpipolarOffsetOptions {
   bool enabled = true;
-  /// Matches whose signed epipolar distance is within this of the current estimate vote [px];
-  /// the estimate itself stays within +-search_px of the calibration.
+  /// Matches whose signed epipolar distance (from the calibrated line) is within ±search_px
+  /// vote; the estimate stays within this range [px].
   double search_px = 8.0;
-  double alpha = 0.1;  ///< low-pass weight of a frame's median (the first 1/alpha frames average)
-  int min_votes = 20;  ///< a frame with fewer votes leaves the estimate as it is
+  double bin_px = 0.25;   ///< histogram bin width [px]
+  double alpha = 0.05;    ///< decay of the vote history per frame (memory about 1/alpha frames)
+  double min_votes = 50;  ///< decayed votes needed before the estimate may move
+  double peak_px = 0.75;  ///< half-width of the peak's box [px]
+  /// The peak box must hold this many times the votes a uniform spread would put in it.
+  double peak_ratio = 3.0;
 
   template <class V>
   void visit(V& v) {
     v("enabled", enabled);
     v("search_px", search_px, params::positive());
+    v("bin_px", bin_px, params::positive());
     v("alpha", alpha, params::open_closed(0.0, 1.0));
-    v("min_votes", min_votes, params::at_least(1));
+    v("min_votes", min_votes, params::non_negative());
+    v("peak_px", peak_px, params::positive());
+    v("peak_ratio", peak_ratio, params::at_least(1.0));
   }
   friend bool operator==(const EpipolarOffsetOptions&, const EpipolarOffsetOptions&) = default;
 };

@@ -11,6 +11,7 @@
 
 #include "aquaev/core/camera.hpp"
 #include "aquaev/frontend/disparity_prior.hpp"
+#include "aquaev/frontend/epipolar_offset.hpp"
 #include "aquaev/frontend/options.hpp"
 #include "aquaev/frontend/pyramid.hpp"
 
@@ -62,7 +63,7 @@ class StereoMatcher {
 
   [[nodiscard]] const DisparityPrior& prior() const { return prior_; }
   /// The current epipolar offset estimate [right px] (StereoOptions::epipolar_offset).
-  [[nodiscard]] double epipolar_offset_px() const { return offset_px_; }
+  [[nodiscard]] double epipolar_offset_px() const { return offset_.offset_px(); }
   /// Forgets the disparity history (the next frame starts from the seed again). The epipolar
   /// offset is a property of the calibration and is kept.
   void reset() { prior_.reset(); }
@@ -75,15 +76,12 @@ class StereoMatcher {
                                                            const Eigen::Vector2d& xn_r,
                                                            Eigen::Vector2d* normal) const;
   [[nodiscard]] bool passes_gates(const Eigen::Vector2d& xn_l, const Eigen::Vector2d& xn_r) const;
-  /// Low-pass update of offset_px_ from this frame's votes (signed distances) [px].
-  void update_offset(std::vector<double>& votes, StereoStats& stats);
 
   StereoOptions opt_;
   StereoRig rig_;
   Eigen::Matrix3d E_;  ///< essential matrix of the rig: xn_r^T E xn_l = 0
   DisparityPrior prior_;
-  double offset_px_ = 0.0;  ///< epipolar offset estimate [right px]
-  int offset_updates_ = 0;  ///< frames that updated it
+  EpipolarOffsetEstimator offset_;  ///< epipolar offset estimate [right px]
 };
 
 }  // namespace aquaev::frontend

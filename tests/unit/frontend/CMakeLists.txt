@@ -4,5 +4,6 @@ aquaev_add_test(test_frontend
     test_frontend_tracker.cpp
     test_frontend_stereo.cpp
     test_frontend_frontend.cpp
+    test_frontend_epipolar_offset.cpp
   DEPS aquaev::frontend aquaev::frontend_synthetic
 )
