@@ -185,6 +185,8 @@ backend:
     max_jump_rad: 0.5
     max_outlier_ratio: 0.5
     max_coast_s: 1.0
+    max_image_speed_ratio: 20.0
+    image_speed_floor_px_s: 50.0
 pipeline:
   serial: false
   min_events_per_frame: 200

@@ -92,6 +92,7 @@ FrameResult Estimator::add_frame(const FrameTracks& frame,
   res.features = static_cast<int>(frame.features.size());
   res.stereo = frame.stereo_count();
   newest_held_ = frame.held;
+  newest_image_speed_px_s_ = frame.image_speed_px_s;
   ++stats_.frames;
   if (opt_.use_imu) append_imu(imu_since_last_frame);
   if (!window_.empty() && frame.t_ns <= window_.back()->t_ns) {  // out of order: ignore

@@ -101,6 +101,16 @@ Estimator::Failure Estimator::check_failure(const FrameResult& res, const Frame&
     ++stats_.failures_jump;
     return {FailureKind::kState, "pose jump"};
   }
+  if (const double px_s = velocity_image_speed(cur, res); px_s > 0.0) {
+    const double measured = std::max(newest_image_speed_px_s_, F.image_speed_floor_px_s);
+    if (px_s > F.max_image_speed_ratio * measured) {
+      ++stats_.failures_velocity_bias;
+      return {FailureKind::kState,
+              fmt::format("velocity against image motion (|v| {:.2f} m/s would move the image "
+                          "{:.0f} px/s; measured {:.0f} px/s)",
+                          cur.v().norm(), px_s, newest_image_speed_px_s_)};
+    }
+  }
   if (imu_active_ && !plausible(cur.v(), cur.ba(), cur.bg())) {
     ++stats_.failures_velocity_bias;
     return {FailureKind::kState,
@@ -108,6 +118,16 @@ Estimator::Failure Estimator::check_failure(const FrameResult& res, const Frame&
                         cur.v().norm(), cur.ba().norm(), cur.bg().norm())};
   }
   return {};
+}
+
+double Estimator::velocity_image_speed(const Frame& cur, const FrameResult& res) const {
+  if (!imu_active_ || opt_.failure.max_image_speed_ratio <= 0.0 || !(res.median_depth_m > 0.0))
+    return 0.0;
+  // The state's velocity in the left camera frame; its part across the optical axis moves the
+  // image (rotation adds to the measured speed, so leaving it out keeps the check one-sided).
+  const Eigen::Matrix3d R_w_cl = cur.T_w_b().linear() * rig_.T_b_cl.linear();
+  const Eigen::Vector3d v_c = R_w_cl.transpose() * cur.v();
+  return rig_.left->fx() * std::hypot(v_c.x(), v_c.y()) / res.median_depth_m;
 }
 
 bool Estimator::plausible(const Eigen::Vector3d& v, const Eigen::Vector3d& ba,

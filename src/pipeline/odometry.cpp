@@ -177,6 +177,7 @@ void Odometry::track(TimeNs t_ref_ns, FrameOutput& out) {
 
 void Odometry::estimate(FrameOutput& out) {
   const auto start = std::chrono::steady_clock::now();
+  tracks_.image_speed_px_s = image_speed_px_s_;  // the back end's velocity check
   out.backend = estimator_.add_frame(tracks_, imu_pending_);
   imu_pending_.clear();
   out.tracked = true;

@@ -206,10 +206,13 @@ class Estimator {
   /// propagation when aligned, else constant velocity for init.max_extrapolation_s).
   [[nodiscard]] State start_state(TimeNs t_ns) const;
   [[nodiscard]] State propagate(const State& s, const Preintegration& pre) const;
-  /// With active IMU factors a visual failure is bridged by the IMU for failure.max_coast_s when
-  /// the predicted state is plausible.
+  /// Image speed [px/s] the newest state's velocity would cause (0 when not checked: no IMU, no
+  /// depth, or failure.max_image_speed_ratio 0).
+  [[nodiscard]] double velocity_image_speed(const Frame& cur, const FrameResult& res) const;
   [[nodiscard]] bool plausible(const Eigen::Vector3d& v, const Eigen::Vector3d& ba,
                                const Eigen::Vector3d& bg) const;
+  /// With active IMU factors a visual failure is bridged by the IMU for failure.max_coast_s when
+  /// the predicted state is plausible.
   bool can_coast(const Failure& failure, const Frame& cur);
   /// The newest frame takes the IMU prediction; landmarks that disagree with it are split.
   void coast(Frame& cur, FrameResult& res, const std::string& reason);
@@ -230,7 +233,8 @@ class Estimator {
   bool ever_aligned_ = false;
   TimeNs prev_frame_ns_ = 0;  ///< time of the last measured frame (blind-stretch check)
   bool newest_held_ = false;  ///< the newest frame repeats held tracks (FrameTracks::held)
-  State last_good_;           ///< the last frame whose pose went out
+  double newest_image_speed_px_s_ = -1.0;  ///< FrameTracks::image_speed_px_s of the newest frame
+  State last_good_;                        ///< the last frame whose pose went out
   bool have_last_good_ = false;
   Eigen::Vector3d visual_velocity_ = Eigen::Vector3d::Zero();  ///< stereo only, of the poses
   State predicted_;             ///< the newest frame's prediction (IMU or constant velocity)

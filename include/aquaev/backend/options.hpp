@@ -230,6 +230,13 @@ struct FailureOptions {
   /// the IMU prediction for at most this long [s] when the predicted velocity and biases are
   /// plausible; 0 = re-initialise at once (the behaviour before).
   double max_coast_s = 1.0;
+  /// Velocity against image motion (with the IMU): the image speed the state's velocity would
+  /// cause, fx * |v lateral to the optical axis| / median landmark depth, may be at most this
+  /// many times the measured image speed (FrameTracks::image_speed_px_s, at least
+  /// image_speed_floor_px_s; an unmeasured speed counts as the floor). Above, the state is
+  /// implausible: a drifting velocity the few visual constraints did not hold. 0 disables.
+  double max_image_speed_ratio = 20.0;
+  double image_speed_floor_px_s = 50.0;  ///< see max_image_speed_ratio [px/s]
 
   template <class V>
   void visit(V& v) {
@@ -244,6 +251,8 @@ struct FailureOptions {
     v("max_jump_rad", max_jump_rad, params::positive());
     v("max_outlier_ratio", max_outlier_ratio, params::in(0.0, 1.0));
     v("max_coast_s", max_coast_s, params::non_negative());
+    v("max_image_speed_ratio", max_image_speed_ratio, params::non_negative());
+    v("image_speed_floor_px_s", image_speed_floor_px_s, params::positive());
   }
   friend bool operator==(const FailureOptions&, const FailureOptions&) = default;
 };

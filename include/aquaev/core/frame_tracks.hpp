@@ -30,6 +30,9 @@ struct FrameTracks {
   /// hold_when_still), not a new measurement: for the back end's blind-stretch check the time
   /// since the last measured frame counts.
   bool held = false;
+  /// Median normal speed of the moving edges of the left image [px/s], measured from the event
+  /// stamps independently of the tracks; < 0 = nothing measurable moves (or not measured).
+  double image_speed_px_s = -1.0;
 
   [[nodiscard]] int stereo_count() const {
     int n = 0;

@@ -274,3 +274,51 @@ TEST(test_backend_estimator, LevelledStartTracksWithTheImuFromTheFirstFrame) {
   EXPECT_LT(s.ate_rmse, 0.02 * s.path_length);
   EXPECT_GT(s.valid, aligned.valid);
 }
+
+namespace {
+
+/// Runs the levelled IMU start on d with every frame's measured image speed set to
+/// `scale` times the true one (fx |v lateral| / depth of the left camera over the floor), and
+/// returns the failure reasons of the frames that failed.
+std::vector<std::string> run_with_image_speed(const StereoRig& rig, test::SimData d, double scale,
+                                              BackendOptions opt) {
+  Estimator est(rig, opt);
+  std::vector<std::string> failures;
+  for (std::size_t k = 0; k < d.frames.size(); ++k) {
+    const Eigen::Isometry3d T_w_cl = d.gt[k] * rig.T_b_cl;
+    const double dt = k > 0 ? to_seconds(d.frames[k].t_ns - d.frames[k - 1].t_ns) : 0.0;
+    if (dt > 0.0) {
+      const Eigen::Vector3d v_w =
+          (d.gt[k].translation() - d.gt[k - 1].translation()) / dt;  // body ~ camera velocity
+      const Eigen::Vector3d v_c = T_w_cl.linear().transpose() * v_w;
+      const double depth = T_w_cl.translation().z();  // the floor is z = 0, the camera looks down
+      d.frames[k].image_speed_px_s = scale * rig.left->fx() * std::hypot(v_c.x(), v_c.y()) / depth;
+    }
+    const FrameResult r = est.add_frame(d.frames[k], d.imu[k]);
+    if (r.state == TrackingState::kLost) failures.push_back(r.failure);
+  }
+  return failures;
+}
+
+}  // namespace
+
+TEST(test_backend_estimator, VelocityThatTheImageMotionContradictsIsAFailure) {
+  // The measured image speed bounds the state's velocity: a normal-speed measurement that
+  // underestimates the true image speed by half passes; one that says the image hardly moves
+  // while the state moves at the true velocity (tens of px/s) is a failure of the state.
+  const StereoRig rig = test::make_rig();
+  test::SimOptions so;
+  so.duration_s = 3.0;
+  const test::SimData d = test::simulate(rig, so);
+  BackendOptions opt;
+  opt.use_imu = true;
+  opt.failure.image_speed_floor_px_s = 1.0;  // let the measured value decide
+  ASSERT_GT(opt.failure.max_image_speed_ratio, 2.0);
+  EXPECT_TRUE(run_with_image_speed(rig, d, 0.5, opt).empty());
+  const auto failures = run_with_image_speed(rig, d, 0.02, opt);
+  ASSERT_FALSE(failures.empty());
+  EXPECT_NE(failures.front().find("velocity against image motion"), std::string::npos)
+      << failures.front();
+  opt.failure.max_image_speed_ratio = 0.0;  // off
+  EXPECT_TRUE(run_with_image_speed(rig, d, 0.02, opt).empty());
+}
