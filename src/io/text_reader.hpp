@@ -122,13 +122,21 @@ class Fields {
     constexpr std::int64_t kMaxSeconds =
         (std::numeric_limits<std::int64_t>::max() - (kNsPerSecond - 1)) / kNsPerSecond;
     const std::string_view t = token();
-    if (t.find_first_of("eE") != std::string_view::npos) {
+    // One pass for the exponent and the first '.' (string_view::find_first_of calls memchr
+    // once per character: a third of the ECD reader's time).
+    bool exponent = false;
+    std::size_t dot = std::string_view::npos;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const char c = t[i];
+      if (c == 'e' || c == 'E') exponent = true;
+      if (c == '.' && dot == std::string_view::npos) dot = i;
+    }
+    if (exponent) {
       double d = 0;
       parse(t, d);
       if (!(d >= 0.0) || d > static_cast<double>(kMaxSeconds)) out_of_range(t);
       return from_seconds(d);
     }
-    const std::size_t dot = t.find('.');
     const std::string_view whole = t.substr(0, dot);
     std::int64_t sec = 0;
     if (!whole.empty()) parse_int(whole, sec);
