@@ -15,7 +15,9 @@
 ///    io::Rosbag2Writer).
 ///  - Event-camera files (--files: only these): evt2, evt21, evt3 (Prophesee RAW, 1280x720),
 ///    evt3-pair (a stereo pair of RAW files), aedat4-none, aedat4-lz4, aedat4-zstd (AEDAT 4.0,
-///    346x260 with IMU), written with the test encoders of tests/unit/io.
+///    346x260 with IMU), written with the test encoders of tests/unit/io; hdf5-dsec, hdf5-mvsec
+///    (HDF5 event files, 640x480, DSEC and MVSEC layouts, uncompressed, written here with the
+///    HDF5 C API).
 /// Also times the bare decoders on memory: ROS1 and CDR dvs_msgs/EventArray, the EventPacket
 /// encodings (EVT 3.0, libcaer, libcaer_cmp) and the EVT 2.0 / 2.1 / 3.0 stream decoders of RAW
 /// files.
@@ -35,6 +37,9 @@
 
 #include <fmt/format.h>
 #include <sys/resource.h>
+#if AQUAEV_HAVE_HDF5
+#include <hdf5.h>
+#endif
 
 #include "aquaev/core/time.hpp"
 #include "aquaev/io/bag_writer.hpp"
@@ -120,18 +125,127 @@ void drop_index(const std::string& path) {
       .write(b.data(), static_cast<std::streamsize>(index_pos));
 }
 
-/// Writes `seconds` of events at `rate` (1280x720 RAW / 346x260 AEDAT4), chunk by chunk so the
-/// writer's memory stays small; returns the events written.
+#if AQUAEV_HAVE_HDF5
+/// An HDF5 event file written block by block through the HDF5 C API, in the layouts
+/// src/io/hdf5_source.cpp reads: DSEC (events/{x,y,t,p}: uint16, uint16, uint32 [us after the
+/// scalar int64 t_offset], uint8) or MVSEC (davis/left/events, N x 4 float64: x, y, t [s], p =
+/// -1/+1). Chunked (64 k rows), uncompressed, extended per block: the writer's memory stays small.
+class Hdf5EventWriter {
+ public:
+  static constexpr std::int64_t kTOffsetUs = 1'600'000'000'000'000;  // DSEC t_offset
+  static constexpr double kMvsecT0 = 1.5e9;                          // MVSEC epoch seconds
+
+  Hdf5EventWriter(const std::string& path, bool mvsec) : mvsec_(mvsec) {
+    file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (file_ < 0) throw std::runtime_error("cannot create " + path);
+    const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
+    H5Pset_create_intermediate_group(lcpl, 1);
+    if (mvsec_) {
+      sets_[0] = create(lcpl, "davis/left/events", H5T_IEEE_F64LE, 4);
+    } else {
+      sets_[0] = create(lcpl, "events/x", H5T_STD_U16LE, 0);
+      sets_[1] = create(lcpl, "events/y", H5T_STD_U16LE, 0);
+      sets_[2] = create(lcpl, "events/t", H5T_STD_U32LE, 0);
+      sets_[3] = create(lcpl, "events/p", H5T_STD_U8LE, 0);
+      const hid_t scalar = H5Screate(H5S_SCALAR);
+      const hid_t off = H5Dcreate2(file_, "t_offset", H5T_STD_I64LE, scalar, H5P_DEFAULT,
+                                   H5P_DEFAULT, H5P_DEFAULT);
+      H5Dwrite(off, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, &kTOffsetUs);
+      H5Dclose(off);
+      H5Sclose(scalar);
+    }
+    H5Pclose(lcpl);
+  }
+  ~Hdf5EventWriter() {
+    for (const hid_t d : sets_) {
+      if (d >= 0) H5Dclose(d);
+    }
+    H5Fclose(file_);
+  }
+  Hdf5EventWriter(const Hdf5EventWriter&) = delete;
+  Hdf5EventWriter& operator=(const Hdf5EventWriter&) = delete;
+
+  /// Appends events whose times are microseconds after t_offset (DSEC) or kMvsecT0 (MVSEC).
+  void append(const EventArray& ev) {
+    const std::size_t n = ev.size();
+    if (mvsec_) {
+      std::vector<double> rows(4 * n);
+      for (std::size_t i = 0; i < n; ++i) {
+        rows[4 * i] = ev[i].x;
+        rows[4 * i + 1] = ev[i].y;
+        rows[4 * i + 2] = kMvsecT0 + 1e-9 * static_cast<double>(ev[i].t_ns);
+        rows[4 * i + 3] = ev[i].polarity ? 1.0 : -1.0;
+      }
+      put(sets_[0], n, 4, H5T_NATIVE_DOUBLE, rows.data());
+    } else {
+      std::vector<std::uint16_t> x(n), y(n);
+      std::vector<std::uint32_t> t(n);
+      std::vector<std::uint8_t> p(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        x[i] = ev[i].x;
+        y[i] = ev[i].y;
+        t[i] = static_cast<std::uint32_t>(ev[i].t_ns / kNsPerUs);
+        p[i] = ev[i].polarity ? 1 : 0;
+      }
+      put(sets_[0], n, 0, H5T_NATIVE_UINT16, x.data());
+      put(sets_[1], n, 0, H5T_NATIVE_UINT16, y.data());
+      put(sets_[2], n, 0, H5T_NATIVE_UINT32, t.data());
+      put(sets_[3], n, 0, H5T_NATIVE_UINT8, p.data());
+    }
+    rows_ += n;
+  }
+
+ private:
+  /// An empty, unlimited, chunked dataset of rows (cols 0: 1-D).
+  hid_t create(hid_t lcpl, const char* name, hid_t type, hsize_t cols) {
+    const int rank = cols == 0 ? 1 : 2;
+    const hsize_t dims[2] = {0, cols}, max[2] = {H5S_UNLIMITED, cols}, chunk[2] = {65536, cols};
+    const hid_t space = H5Screate_simple(rank, dims, max);
+    const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(dcpl, rank, chunk);
+    const hid_t d = H5Dcreate2(file_, name, type, space, lcpl, dcpl, H5P_DEFAULT);
+    H5Pclose(dcpl);
+    H5Sclose(space);
+    if (d < 0) throw std::runtime_error(std::string("cannot create dataset ") + name);
+    return d;
+  }
+  void put(hid_t d, std::size_t n, hsize_t cols, hid_t mem_type, const void* data) const {
+    const int rank = cols == 0 ? 1 : 2;
+    const hsize_t size[2] = {rows_ + n, cols}, start[2] = {rows_, 0}, count[2] = {n, cols};
+    H5Dset_extent(d, size);
+    const hid_t file_space = H5Dget_space(d);
+    H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, count, nullptr);
+    const hid_t mem = H5Screate_simple(rank, count, nullptr);
+    const herr_t r = H5Dwrite(d, mem_type, mem, file_space, H5P_DEFAULT, data);
+    H5Sclose(mem);
+    H5Sclose(file_space);
+    if (r < 0) throw std::runtime_error("H5Dwrite failed");
+  }
+  bool mvsec_;
+  hid_t file_ = -1;
+  hid_t sets_[4] = {-1, -1, -1, -1};
+  hsize_t rows_ = 0;
+};
+#endif
+
+/// Writes `seconds` of events at `rate` (1280x720 RAW / 346x260 AEDAT4 / 640x480 HDF5), chunk by
+/// chunk so the writer's memory stays small; returns the events written.
 std::uint64_t write_camera_file(const std::string& path, const std::string& kind, double rate,
                                 double seconds, std::uint32_t seed) {
-  const bool aedat = kind.rfind("aedat4", 0) == 0;
-  const int w = aedat ? 346 : 1280, h = aedat ? 260 : 720;
+  const bool aedat = kind.rfind("aedat4", 0) == 0, h5 = kind.rfind("hdf5", 0) == 0;
+  const int w = aedat ? 346 : h5 ? 640 : 1280, h = aedat ? 260 : h5 ? 480 : 720;
   const std::int64_t t0_us = aedat ? 1'600'000'000'000'000 : 1000;
   const auto chunk_us = static_cast<std::int64_t>(20'000);  // 20 ms per chunk / packet
   const auto per_chunk = static_cast<std::size_t>(rate * 0.02);
   const auto chunks = static_cast<std::int64_t>(seconds / 0.02);
   std::ofstream raw;
   std::unique_ptr<io::test::Aedat4StreamWriter> ae;
+#if AQUAEV_HAVE_HDF5
+  std::unique_ptr<Hdf5EventWriter> hw;
+  if (h5) hw = std::make_unique<Hdf5EventWriter>(path, kind == "hdf5-mvsec");
+#else
+  if (h5) throw std::runtime_error("built without HDF5");
+#endif
   if (aedat) {
     const auto c = kind == "aedat4-none"  ? io::test::Compress::kNone
                    : kind == "aedat4-lz4" ? io::test::Compress::kLz4
@@ -139,7 +253,7 @@ std::uint64_t write_camera_file(const std::string& path, const std::string& kind
     ae = std::make_unique<io::test::Aedat4StreamWriter>(
         path,
         std::vector<io::test::DvStream>{{0, "EVTS", "events", w, h}, {1, "IMUS", "imu", 0, 0}}, c);
-  } else {
+  } else if (!h5) {
     raw.open(path, std::ios::binary);
     raw << (kind == "evt2" ? "% evt 2.0\n% format EVT2;height=720;width=1280\n"
             : kind == "evt21"
@@ -154,6 +268,12 @@ std::uint64_t write_camera_file(const std::string& path, const std::string& kind
                                           t0_us + k * chunk_us, rate);
     while (!ev.empty() && ev.back().t_ns >= (t0_us + (k + 1) * chunk_us) * 1000) ev.pop_back();
     total += ev.size();
+#if AQUAEV_HAVE_HDF5
+    if (hw) {
+      hw->append(ev);
+      continue;
+    }
+#endif
     if (ae) {
       ae->events(0, ev);
       std::vector<io::test::DvImu> imu(20);
@@ -174,7 +294,8 @@ std::uint64_t write_camera_file(const std::string& path, const std::string& kind
 }
 
 bool is_camera_file(const std::string& format) {
-  return format.rfind("evt", 0) == 0 || format.rfind("aedat4", 0) == 0;
+  return format.rfind("evt", 0) == 0 || format.rfind("aedat4", 0) == 0 ||
+         format.rfind("hdf5", 0) == 0;
 }
 
 /// Writes the recording of one format at `path` (and `right` for evt3-pair); returns the events
@@ -402,7 +523,8 @@ int main(int argc, char** argv) {
     if (argc == 3 && std::strcmp(argv[1], "--read") == 0) return read_mode(argv[2]);
     if (argc == 4 && std::strcmp(argv[1], "--read") == 0) return read_mode(argv[2], argv[3]);
     const std::string bags = "rosbag,rosbag-scan,mcap,mcap-lz4,mcap-zstd,sqlite";
-    const std::string files = "evt2,evt21,evt3,evt3-pair,aedat4-none,aedat4-lz4,aedat4-zstd";
+    const std::string files =
+        "evt2,evt21,evt3,evt3-pair,aedat4-none,aedat4-lz4,aedat4-zstd,hdf5-dsec,hdf5-mvsec";
     double rate = 1e6, seconds = 2.0;
     std::string keep, list = bags + "," + files;
     for (int i = 1; i < argc; ++i) {
@@ -439,6 +561,10 @@ int main(int argc, char** argv) {
         std::printf("%-12s skipped: built without rosbag support (the writer)\n", format.c_str());
         continue;
       }
+      if (format.rfind("hdf5", 0) == 0 && !AQUAEV_HAVE_HDF5) {
+        std::printf("%-12s skipped: built without HDF5\n", format.c_str());
+        continue;
+      }
       if (format == "sqlite" && !io::rosbag2_sqlite_available()) {
         std::printf("%-12s skipped: built without libsqlite3\n", format.c_str());
         continue;
@@ -448,6 +574,7 @@ int main(int argc, char** argv) {
         const std::string ext = format.rfind("rosbag", 0) == 0   ? ".bag"
                                 : format.rfind("evt", 0) == 0    ? ".raw"
                                 : format.rfind("aedat4", 0) == 0 ? ".aedat4"
+                                : format.rfind("hdf5", 0) == 0   ? ".h5"
                                                                  : "";  // a rosbag2 folder
         const std::string path =
             (dir / fmt::format("bench_{}_{:.0f}s{}", format, len, ext)).string();

@@ -41,16 +41,15 @@ struct EventFile {
 
   /// Reads up to max_lines events with t <= until into out; false at the end.
   bool read(EventArray& out, std::size_t max_lines, TimeNs until) {
-    std::string_view line;
+    EventFields f;
     for (std::size_t i = 0; i < max_lines && !ended && last_t <= until; ++i) {
-      if (!reader->next(line)) {
+      if (!next_event(*reader, f)) {
         ended = true;
         break;
       }
-      Fields f(line, *reader);
+      const auto [t, x, y, p] = f;
       Event e;
-      e.t_ns = f.time();
-      const std::int64_t x = f.integer(), y = f.integer(), p = f.integer();
+      e.t_ns = t;
       if (x < 0 || y < 0 || x > 0xFFFF || y > 0xFFFF) {
         ++out_of_bounds;
         continue;

@@ -34,7 +34,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr hsize_t kEventsPerRead = 1 << 18;
+constexpr hsize_t kEventsPerRead = 1 << 16;  // rows per hyperslab read (1 MB of events)
 
 /// Owns one HDF5 identifier.
 class Id {

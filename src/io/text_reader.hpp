@@ -4,9 +4,11 @@
 /// Camera Dataset reader (events.txt, imu.txt, groundtruth.txt) and the IMU CSV reader.
 
 #include <algorithm>
+#include <bit>
 #include <charconv>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -21,6 +23,9 @@
 namespace aquaev::io::detail {
 
 constexpr std::size_t kTextBlockBytes = 1 << 20;  // read size (smaller files: their size)
+/// The largest whole seconds a text time may have (int64 nanoseconds, ~292 years).
+constexpr std::int64_t kMaxTextSeconds =
+    (std::numeric_limits<std::int64_t>::max() - (kNsPerSecond - 1)) / kNsPerSecond;
 
 /// Splits a file into lines, block by block; skips blank and '#' lines.
 class LineReader {
@@ -60,6 +65,21 @@ class LineReader {
       if (line.empty() || line.front() == '#') continue;
       return true;
     }
+  }
+  /// A line parsed straight from the block, without splitting and trimming it first: calls
+  /// parse(begin, end) on the unread bytes; parse returns where the fields it took end, or
+  /// nullptr. When the line ends there ('\n' or "\r\n") it is consumed and true returned; else
+  /// nothing is consumed (read that line with next()).
+  template <class Parse>
+  bool take_line(Parse&& parse) {
+    const char* const end = buf_.data() + buf_.size();
+    const char* q = parse(buf_.data() + pos_, end);
+    if (q == nullptr || q == end) return false;
+    if (*q == '\r' && ++q == end) return false;
+    if (*q != '\n') return false;
+    pos_ = static_cast<std::size_t>(q + 1 - buf_.data());
+    ++line_no_;
+    return true;
   }
   [[nodiscard]] std::string where() const {
     return tail_ ? fmt::format("{}: near the end", path_) : fmt::format("{}:{}", path_, line_no_);
@@ -119,8 +139,6 @@ class Fields {
   /// Seconds as text -> exact nanoseconds (no double rounding at epoch scale). A time that is
   /// negative or beyond int64 nanoseconds (~292 years) is an InputError.
   TimeNs time() {
-    constexpr std::int64_t kMaxSeconds =
-        (std::numeric_limits<std::int64_t>::max() - (kNsPerSecond - 1)) / kNsPerSecond;
     const std::string_view t = token();
     // One pass for the exponent and the first '.' (string_view::find_first_of calls memchr
     // once per character: a third of the ECD reader's time).
@@ -134,7 +152,7 @@ class Fields {
     if (exponent) {
       double d = 0;
       parse(t, d);
-      if (!(d >= 0.0) || d > static_cast<double>(kMaxSeconds)) out_of_range(t);
+      if (!(d >= 0.0) || d > static_cast<double>(kMaxTextSeconds)) out_of_range(t);
       return from_seconds(d);
     }
     const std::string_view whole = t.substr(0, dot);
@@ -153,7 +171,7 @@ class Fields {
     if (sec < 0 || (!whole.empty() && whole.front() == '-')) {
       throw InputError(fmt::format("{}: negative time '{}'", r_.where(), t));
     }
-    if (sec > kMaxSeconds) out_of_range(t);
+    if (sec > kMaxTextSeconds) out_of_range(t);
     return sec * kNsPerSecond + frac;
   }
   double number() {
@@ -186,5 +204,121 @@ class Fields {
   std::size_t p_ = 0;
   const LineReader& r_;
 };
+
+/// The fields of one event line `t x y p` as written (x, y, p not yet range-checked).
+struct EventFields {
+  TimeNs t = 0;
+  std::int64_t x = 0, y = 0, p = 0;
+  bool operator==(const EventFields&) const = default;
+};
+
+/// An event line through Fields: the general path (any number syntax Fields takes; errors).
+inline EventFields parse_event_general(std::string_view line, const LineReader& r) {
+  Fields f(line, r);
+  EventFields e;
+  e.t = f.time();
+  e.x = f.integer();
+  e.y = f.integer();
+  e.p = f.integer();
+  return e;
+}
+
+namespace fast {
+
+inline bool digit(char c) { return static_cast<unsigned>(c - '0') < 10u; }
+inline bool sep(char c) { return c == ' ' || c == '\t' || c == ','; }
+
+/// Eight digit values (0-9, one a byte, the first the most significant) as a number.
+inline std::int64_t eight_digit_value(std::uint64_t w) {
+  w = (w * 10) + (w >> 8);  // pairs of digits in every other byte
+  w = (((w & 0x000000FF000000FFULL) * (100 + (1000000ULL << 32))) +
+       (((w >> 16) & 0x000000FF000000FFULL) * (1 + (10000ULL << 32)))) >>
+      32;
+  return static_cast<std::int64_t>(w);
+}
+
+/// 1..max digits at p into v (p advanced past them); false for none or more than max. Eight
+/// bytes at a time when eight are left (little-endian loads; no branch per digit).
+inline bool digits(const char*& p, const char* end, int max, std::int64_t& v) {
+  const char* const b = p;
+  std::int64_t a = 0;
+  if (std::endian::native == std::endian::little && end - p >= 8) {
+    std::uint64_t w = 0;
+    std::memcpy(&w, p, 8);
+    const std::uint64_t x = w ^ 0x3030303030303030ULL;  // digits -> 0..9, others >= 10
+    // high bit of every byte >= 10 (the mask keeps the addition from carrying across bytes)
+    const std::uint64_t other =
+        (((x & 0x7F7F7F7F7F7F7F7FULL) + 0x7676767676767676ULL) | x) & 0x8080808080808080ULL;
+    const int n = other == 0 ? 8 : std::countr_zero(other) >> 3;
+    if (n == 0) return false;
+    a = eight_digit_value(n == 8 ? x : x << (64 - 8 * n));  // leading zeros for n < 8
+    p += n;
+    if (n < 8) {
+      v = a;
+      return n <= max;
+    }
+  }
+  while (p < end && digit(*p)) {
+    if (p - b == max) return false;
+    a = a * 10 + (*p++ - '0');
+  }
+  v = a;
+  return p != b;
+}
+
+/// A separator run then 1-9 digits.
+inline bool column(const char*& p, const char* end, std::int64_t& v) {
+  if (p == end || !sep(*p)) return false;
+  do ++p;
+  while (p < end && sep(*p));
+  return digits(p, end, 9, v);
+}
+
+}  // namespace fast
+
+/// The fast path for the common event line: `SECONDS[.FRACTION] X Y P` with 1-10 digits of
+/// seconds (at most kMaxTextSeconds), 1-9 fraction digits, x, y, p of 1-9 digits, separated by
+/// spaces, tabs or commas. Parses from p on and returns where p's digits end (the caller checks
+/// that the line ends there), or nullptr for anything else (a sign, an exponent, 10+ fraction
+/// digits, an empty part, a malformed field); parse_event_general then gives the same result
+/// or the error (tests/unit/io/test_text_reader.cpp compares them).
+inline const char* parse_event_fields(const char* p, const char* end, EventFields& e) {
+  std::int64_t sec = 0, frac = 0;
+  if (!fast::digits(p, end, 10, sec) || sec > kMaxTextSeconds) return nullptr;
+  if (p < end && *p == '.') {
+    ++p;
+    const char* const f = p;
+    if (!fast::digits(p, end, 9, frac)) return nullptr;
+    static constexpr std::int64_t kScale[10] = {
+        1'000'000'000, 100'000'000, 10'000'000, 1'000'000, 100'000, 10'000, 1'000, 100, 10, 1};
+    frac *= kScale[p - f];
+  }
+  std::int64_t x = 0, y = 0, pol = 0;
+  if (!fast::column(p, end, x) || !fast::column(p, end, y) || !fast::column(p, end, pol))
+    return nullptr;
+  e.t = sec * kNsPerSecond + frac;
+  e.x = x;
+  e.y = y;
+  e.p = pol;
+  return p;
+}
+
+/// The fast path on a line as LineReader::next gives it (trimmed): true when it took the whole
+/// line, with the result parse_event_general would give.
+inline bool parse_event_fast(std::string_view line, EventFields& e) {
+  const char* const end = line.data() + line.size();
+  return parse_event_fields(line.data(), end, e) == end;
+}
+
+/// The next event line of r (false at the end of the file): the fast path straight from the
+/// block, else next() and the fast or the general path on the trimmed line.
+inline bool next_event(LineReader& r, EventFields& e) {
+  if (r.take_line([&e](const char* b, const char* end) { return parse_event_fields(b, end, e); }))
+    return true;
+  std::string_view line;
+  if (!r.next(line)) return false;
+  if (!parse_event_fast(line, e)) e = parse_event_general(line, r);
+  return true;
+}
 
 }  // namespace aquaev::io::detail

@@ -7,6 +7,7 @@ aquaev_add_test(test_io_ros_messages SOURCES test_ros_messages.cpp DEPS aquaev::
 aquaev_add_test(test_io_packetizer SOURCES test_packetizer.cpp DEPS aquaev::io)
 aquaev_add_test(test_io_bag_bad_input SOURCES test_bag_bad_input.cpp DEPS aquaev::io)
 aquaev_add_test(test_io_ecd SOURCES test_ecd_source.cpp DEPS aquaev::io fmt::fmt)
+aquaev_add_test(test_io_text_reader SOURCES test_text_reader.cpp DEPS aquaev::io fmt::fmt)
 aquaev_add_test(test_io_hdf5 SOURCES test_hdf5_source.cpp DEPS aquaev::io fmt::fmt)
 if(TARGET aquaev)
   add_test(NAME io.inspect_cli COMMAND "${AQUAEV_SOURCE_DIR}/tests/scripts/check_inspect.sh"

@@ -16,7 +16,7 @@
 namespace aquaev::io {
 namespace {
 
-constexpr int kN = 300'000;  // more than one read block (2^18)
+constexpr int kN = 300'000;  // several read blocks (2^16 rows)
 
 /// Runs make_h5.py; returns its exit code (3 = h5py or Blosc unavailable).
 int make(const std::string& layout, const std::string& out, bool blosc, std::string* msg) {
@@ -65,7 +65,7 @@ TEST(Hdf5Source, DsecWithBlosc) {
   const EventArray ev = read_left(f);
   ASSERT_EQ(ev.size(), static_cast<std::size_t>(kN));
   const TimeNs t0 = 1'600'000'000'000'000LL * 1000;  // t_offset [us] -> ns
-  for (int i : {0, 1, 262'143, 262'144, kN - 1})
+  for (int i : {0, 1, 65'535, 65'536, 262'143, 262'144, kN - 1})
     EXPECT_EQ(ev[static_cast<std::size_t>(i)], expected(i, t0)) << i;
   // info(): span of the events, sensor size from rectify_map.h5 beside the file
   auto src = open_event_source(f, SourceOptions{});
