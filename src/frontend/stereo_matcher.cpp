@@ -43,14 +43,9 @@ std::optional<double> StereoMatcher::epipolar_distance_px(const Eigen::Vector2d&
   return xn_r.homogeneous().dot(line) / norm * rig_.right->fx();
 }
 
-bool StereoMatcher::passes_gates(const Eigen::Vector2d& xn_l, const Eigen::Vector2d& xn_r) const {
+bool StereoMatcher::positive_depth(const Eigen::Vector2d& xn_l, const Eigen::Vector2d& xn_r) const {
   const Eigen::Vector3d fl = xn_l.homogeneous();
   const Eigen::Vector3d fr = xn_r.homogeneous();
-  if (opt_.max_epipolar_px > 0.0) {
-    // xn_r is already corrected by the offset estimate.
-    const auto dist_px = epipolar_distance_px(xn_l, xn_r, nullptr);
-    if (dist_px && std::abs(*dist_px) > opt_.max_epipolar_px) return false;
-  }
   if (opt_.require_positive_depth) {
     // Depths along both rays (left frame): lambda_l * fl - lambda_r * R^T fr = c_r.
     const Eigen::Matrix3d R_cl_cr = rig_.T_cr_cl.linear().transpose();
@@ -136,22 +131,22 @@ std::vector<StereoMatch> StereoMatcher::match(const std::vector<StereoQuery>& qu
       ++stats.fb_rejected;
       continue;
     }
-    if (eo.enabled) {
-      // Vote with the raw signed distance, then correct the right point by the current estimate
-      // (along the line's normal: the distance drops by exactly the offset).
-      Eigen::Vector2d normal;
-      if (const auto d = epipolar_distance_px(queries[i].xn_left, xn_r, &normal)) {
-        offset_.vote(*d);
-        xn_r -= (offset_.offset_px() / rig_.right->fx()) * normal;
-      }
-    }
-    Eigen::Vector2d uv_r_out = uv_r;  // the right pixel of the corrected point
-    if (eo.enabled && offset_.offset_px() != 0.0 &&
-        !rig_.right->project(xn_r.homogeneous(), uv_r_out)) {
+    // The signed epipolar distance, once: it votes for the offset estimate, the gate takes it
+    // relative to the estimate, and the right point handed on is corrected by the estimate along
+    // the line's normal (its distance drops by exactly the offset).
+    Eigen::Vector2d normal;
+    const auto d = epipolar_distance_px(queries[i].xn_left, xn_r, &normal);
+    const double offset = eo.enabled ? offset_.offset_px() : 0.0;
+    if (d && eo.enabled) offset_.vote(*d);
+    if (d && offset != 0.0) xn_r -= (offset / rig_.right->fx()) * normal;
+    const bool off_line =
+        opt_.max_epipolar_px > 0.0 && d && std::abs(*d - offset) > opt_.max_epipolar_px;
+    if (off_line || !positive_depth(queries[i].xn_left, xn_r)) {
       ++stats.gate_rejected;
       continue;
     }
-    if (!passes_gates(queries[i].xn_left, xn_r)) {
+    Eigen::Vector2d uv_r_out = uv_r;  // the right pixel of the corrected point
+    if (offset != 0.0 && !rig_.right->project(xn_r.homogeneous(), uv_r_out)) {
       ++stats.gate_rejected;
       continue;
     }

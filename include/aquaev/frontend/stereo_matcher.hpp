@@ -75,7 +75,8 @@ class StereoMatcher {
   [[nodiscard]] std::optional<double> epipolar_distance_px(const Eigen::Vector2d& xn_l,
                                                            const Eigen::Vector2d& xn_r,
                                                            Eigen::Vector2d* normal) const;
-  [[nodiscard]] bool passes_gates(const Eigen::Vector2d& xn_l, const Eigen::Vector2d& xn_r) const;
+  /// The depth-sign gate (StereoOptions::require_positive_depth; true when off).
+  [[nodiscard]] bool positive_depth(const Eigen::Vector2d& xn_l, const Eigen::Vector2d& xn_r) const;
 
   StereoOptions opt_;
   StereoRig rig_;
