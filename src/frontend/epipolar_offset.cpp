@@ -8,8 +8,7 @@ namespace aquaev::frontend {
 
 EpipolarOffsetEstimator::EpipolarOffsetEstimator(const EpipolarOffsetOptions& options)
     : opt_(options) {
-  bin_px_ = opt_.bin_px;
-  const auto n = static_cast<std::size_t>(std::ceil(2.0 * opt_.search_px / bin_px_));
+  const auto n = static_cast<std::size_t>(std::ceil(2.0 * opt_.search_px / opt_.bin_px));
   hist_.assign(std::max<std::size_t>(n, 1), 0.0);
   frame_.assign(hist_.size(), 0.0);
   smooth_.assign(hist_.size(), 0.0);
@@ -17,7 +16,7 @@ EpipolarOffsetEstimator::EpipolarOffsetEstimator(const EpipolarOffsetOptions& op
 
 void EpipolarOffsetEstimator::vote(double d) {
   if (!(std::abs(d) < opt_.search_px)) return;
-  const auto i = static_cast<std::size_t>((d + opt_.search_px) / bin_px_);
+  const auto i = static_cast<std::size_t>((d + opt_.search_px) / opt_.bin_px);
   if (i >= frame_.size()) return;
   frame_[i] += 1.0;
   ++frame_votes_;
@@ -31,7 +30,7 @@ void EpipolarOffsetEstimator::end_frame() {
   frame_votes_ = 0;
   locked_ = false;
   // Peak mass: the votes within ±peak_px of each bin (a box filter).
-  const auto half = static_cast<std::ptrdiff_t>(std::lround(opt_.peak_px / bin_px_));
+  const auto half = static_cast<std::ptrdiff_t>(std::lround(opt_.peak_px / opt_.bin_px));
   for (std::size_t i = 0; i < n; ++i) {
     double s = 0.0;
     for (std::ptrdiff_t k = -half; k <= half; ++k) {
@@ -56,7 +55,7 @@ void EpipolarOffsetEstimator::end_frame() {
     if (j < 0 || j >= static_cast<std::ptrdiff_t>(n)) continue;
     const double w = hist_[static_cast<std::size_t>(j)];
     sw += w;
-    swx += w * ((static_cast<double>(j) + 0.5) * bin_px_ - opt_.search_px);
+    swx += w * ((static_cast<double>(j) + 0.5) * opt_.bin_px - opt_.search_px);
   }
   if (sw <= 0.0) return;
   offset_px_ = swx / sw;

@@ -31,7 +31,6 @@ class EpipolarOffsetEstimator {
 
  private:
   EpipolarOffsetOptions opt_;
-  double bin_px_ = 0.25;
   std::vector<double> hist_, frame_, smooth_;
   int frame_votes_ = 0;  ///< votes of the frame being collected
   int last_votes_ = 0;   ///< votes of the last ended frame
