@@ -90,8 +90,13 @@ void Preintegration::repropagate(const Eigen::Vector3d& ba, const Eigen::Vector3
 }
 
 void Preintegration::append(const Preintegration& next) {
-  steps_.insert(steps_.end(), next.steps_.begin(), next.steps_.end());
-  repropagate(ba_, bg_);
+  // Continuing from the current state with this interval's biases is what a re-propagation of
+  // the joined steps would compute, operation for operation, without redoing the first part.
+  steps_.reserve(steps_.size() + next.steps_.size());
+  for (const Step& s : next.steps_) {
+    steps_.push_back(s);
+    propagate(steps_.back());
+  }
 }
 
 Eigen::Matrix3d Preintegration::corrected_dR(const Eigen::Vector3d& bg) const {

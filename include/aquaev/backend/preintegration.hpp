@@ -30,7 +30,8 @@ class Preintegration {
   /// Re-integrates every stored step at new linearisation biases.
   void repropagate(const Eigen::Vector3d& ba, const Eigen::Vector3d& bg);
 
-  /// Appends the steps of `next` (which starts where this ends) and re-integrates.
+  /// Appends the steps of `next` (which starts where this ends), integrated at this interval's
+  /// linearisation biases: the same result as re-integrating all steps, at the cost of `next`.
   void append(const Preintegration& next);
 
   /// First-order bias-corrected deltas at biases (ba, bg).

@@ -107,6 +107,10 @@ TEST(test_backend_preintegration, AppendEqualsOneIntegration) {
   integrate_samples(b, imu, 80'000'000, 200'000'000);
   integrate_samples(all, imu, 0, 200'000'000);
   a.append(b);
+  // Appending continues the integration: the same operations as one integration, bit for bit.
+  EXPECT_TRUE((a.dp().array() == all.dp().array()).all());
+  EXPECT_TRUE((a.covariance().array() == all.covariance().array()).all());
+  EXPECT_EQ(a.dt(), all.dt());
   EXPECT_NEAR((a.dp() - all.dp()).norm(), 0.0, 1e-12);
   EXPECT_NEAR((a.covariance() - all.covariance()).norm(), 0.0,
               1e-12 + 1e-9 * all.covariance().norm());
