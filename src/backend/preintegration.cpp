@@ -43,28 +43,51 @@ void Preintegration::propagate(const Step& s) {
   const Eigen::Matrix3d Jr = so3::right_jacobian(w * dt);
   const Eigen::Matrix3d Ra_x = R * skew(a);
 
-  // Covariance (error state [p, theta, v, ba, bg]; noise [na, ng, nba, nbg]).
-  Matrix15d A = Matrix15d::Identity();
-  A.block<3, 3>(kP, kR) = -0.5 * Ra_x * dt2;
-  A.block<3, 3>(kP, kV) = Eigen::Matrix3d::Identity() * dt;
-  A.block<3, 3>(kP, kBa) = -0.5 * R * dt2;
-  A.block<3, 3>(kR, kR) = dR_step.transpose();
-  A.block<3, 3>(kR, kBg) = -Jr * dt;
-  A.block<3, 3>(kV, kR) = -Ra_x * dt;
-  A.block<3, 3>(kV, kBa) = -R * dt;
-  Eigen::Matrix<double, 15, 12> B = Eigen::Matrix<double, 15, 12>::Zero();
-  B.block<3, 3>(kP, 0) = -0.5 * R * dt2;
-  B.block<3, 3>(kR, 3) = -Jr * dt;
-  B.block<3, 3>(kV, 0) = -R * dt;
-  B.block<3, 3>(kBa, 6).setIdentity();
-  B.block<3, 3>(kBg, 9).setIdentity();
-  Eigen::Matrix<double, 12, 1> q;
+  // Covariance (error state [p, theta, v, ba, bg]; noise [na, ng, nba, nbg]):
+  // cov <- A cov A^T + B Q B^T with the transition
+  //   A = I except A_pr = -R [a]x dt^2 / 2, A_pv = I dt, A_pba = -R dt^2 / 2,
+  //                A_rr = dR_step^T, A_rbg = -Jr dt, A_vr = -R [a]x dt, A_vba = -R dt,
+  // and B = [B_pa = -R dt^2 / 2; B_rg = -Jr dt; B_va = -R dt; I (ba walk); I (bg walk)],
+  // evaluated block by block: A is identity but for seven 3x3 blocks, so the dense 15x15
+  // products would spend most of their work on zeros and ones.
+  const Eigen::Matrix3d A_pr = -0.5 * Ra_x * dt2;
+  const Eigen::Matrix3d A_pba = -0.5 * R * dt2;
+  const Eigen::Matrix3d A_rr = dR_step.transpose();
+  const Eigen::Matrix3d A_rbg = -Jr * dt;
+  const Eigen::Matrix3d A_vr = -Ra_x * dt;
+  const Eigen::Matrix3d A_vba = -R * dt;
+  Matrix15d M;  // A cov
+  M.block<3, 15>(kP, 0) = cov_.block<3, 15>(kP, 0) + A_pr * cov_.block<3, 15>(kR, 0) +
+                          dt * cov_.block<3, 15>(kV, 0) + A_pba * cov_.block<3, 15>(kBa, 0);
+  M.block<3, 15>(kR, 0) = A_rr * cov_.block<3, 15>(kR, 0) + A_rbg * cov_.block<3, 15>(kBg, 0);
+  M.block<3, 15>(kV, 0) = A_vr * cov_.block<3, 15>(kR, 0) + cov_.block<3, 15>(kV, 0) +
+                          A_vba * cov_.block<3, 15>(kBa, 0);
+  M.block<6, 15>(kBa, 0) = cov_.block<6, 15>(kBa, 0);
+  // cov = M A^T
+  cov_.block<15, 3>(0, kP) = M.block<15, 3>(0, kP) + M.block<15, 3>(0, kR) * A_pr.transpose() +
+                             dt * M.block<15, 3>(0, kV) +
+                             M.block<15, 3>(0, kBa) * A_pba.transpose();
+  cov_.block<15, 3>(0, kR) =
+      M.block<15, 3>(0, kR) * A_rr.transpose() + M.block<15, 3>(0, kBg) * A_rbg.transpose();
+  cov_.block<15, 3>(0, kV) = M.block<15, 3>(0, kR) * A_vr.transpose() + M.block<15, 3>(0, kV) +
+                             M.block<15, 3>(0, kBa) * A_vba.transpose();
+  cov_.block<15, 6>(0, kBa) = M.block<15, 6>(0, kBa);
+  // + B Q B^T (the same density on each axis of a noise, so each block is n * B_x B_y^T)
   const double na = noise_.acc_noise_density * noise_.acc_noise_density / dt;
   const double ng = noise_.gyro_noise_density * noise_.gyro_noise_density / dt;
   const double nba = noise_.acc_random_walk * noise_.acc_random_walk * dt;
   const double nbg = noise_.gyro_random_walk * noise_.gyro_random_walk * dt;
-  q << na, na, na, ng, ng, ng, nba, nba, nba, nbg, nbg, nbg;
-  cov_ = A * cov_ * A.transpose() + B * q.asDiagonal() * B.transpose();
+  const Eigen::Matrix3d B_pa = -0.5 * R * dt2;
+  const Eigen::Matrix3d B_va = -R * dt;
+  const Eigen::Matrix3d B_rg = -Jr * dt;
+  cov_.block<3, 3>(kP, kP) += na * B_pa * B_pa.transpose();
+  const Eigen::Matrix3d pv = na * B_pa * B_va.transpose();
+  cov_.block<3, 3>(kP, kV) += pv;
+  cov_.block<3, 3>(kV, kP) += pv.transpose();
+  cov_.block<3, 3>(kV, kV) += na * B_va * B_va.transpose();
+  cov_.block<3, 3>(kR, kR) += ng * B_rg * B_rg.transpose();
+  cov_.block<3, 3>(kBa, kBa).diagonal().array() += nba;
+  cov_.block<3, 3>(kBg, kBg).diagonal().array() += nbg;
 
   // Bias Jacobians (Forster et al., App. B), using the values at the start of the step.
   J_p_ba_ += J_v_ba_ * dt - 0.5 * R * dt2;

@@ -115,3 +115,53 @@ TEST(test_backend_preintegration, AppendEqualsOneIntegration) {
   EXPECT_NEAR((a.covariance() - all.covariance()).norm(), 0.0,
               1e-12 + 1e-9 * all.covariance().norm());
 }
+
+TEST(test_backend_preintegration, CovarianceEqualsTheDenseTransition) {
+  // The block-wise covariance update against cov <- A cov A^T + B Q B^T with dense A and B,
+  // integrated here step by step (the deltas as in Forster et al.).
+  const test::Trajectory tr;
+  const auto imu = samples(tr, 0, 300'000'000, 1'000'000);
+  ImuNoise noise;
+  noise.acc_noise_density = 0.02;
+  noise.gyro_noise_density = 0.003;
+  noise.acc_random_walk = 0.001;
+  noise.gyro_random_walk = 0.0001;
+  const Eigen::Vector3d ba(0.05, -0.02, 0.01), bg(0.003, -0.002, 0.001);
+  Preintegration pre(ba, bg, noise);
+  Eigen::Matrix<double, 15, 15> C = Eigen::Matrix<double, 15, 15>::Zero();
+  Eigen::Matrix3d dR = Eigen::Matrix3d::Identity();
+  for (std::size_t k = 0; k + 1 < imu.size(); ++k) {
+    const double dt = 1e-3;
+    const Eigen::Vector3d acc = 0.5 * (imu[k].acc + imu[k + 1].acc);
+    const Eigen::Vector3d gyro = 0.5 * (imu[k].gyro + imu[k + 1].gyro);
+    pre.integrate(dt, acc, gyro);
+    const Eigen::Vector3d a = acc - ba, w = gyro - bg;
+    const Eigen::Matrix3d R = dR, dRs = so3::exp(w * dt), Jr = so3::right_jacobian(w * dt);
+    const Eigen::Matrix3d Rax = R * so3::skew(a);
+    Eigen::Matrix<double, 15, 15> A = Eigen::Matrix<double, 15, 15>::Identity();
+    A.block<3, 3>(kP, kR) = -0.5 * Rax * dt * dt;
+    A.block<3, 3>(kP, kV) = Eigen::Matrix3d::Identity() * dt;
+    A.block<3, 3>(kP, kBa) = -0.5 * R * dt * dt;
+    A.block<3, 3>(kR, kR) = dRs.transpose();
+    A.block<3, 3>(kR, kBg) = -Jr * dt;
+    A.block<3, 3>(kV, kR) = -Rax * dt;
+    A.block<3, 3>(kV, kBa) = -R * dt;
+    Eigen::Matrix<double, 15, 12> B = Eigen::Matrix<double, 15, 12>::Zero();
+    B.block<3, 3>(kP, 0) = -0.5 * R * dt * dt;
+    B.block<3, 3>(kR, 3) = -Jr * dt;
+    B.block<3, 3>(kV, 0) = -R * dt;
+    B.block<3, 3>(kBa, 6).setIdentity();
+    B.block<3, 3>(kBg, 9).setIdentity();
+    Eigen::Matrix<double, 12, 1> q;
+    const double na = noise.acc_noise_density * noise.acc_noise_density / dt;
+    const double ng = noise.gyro_noise_density * noise.gyro_noise_density / dt;
+    const double nba = noise.acc_random_walk * noise.acc_random_walk * dt;
+    const double nbg = noise.gyro_random_walk * noise.gyro_random_walk * dt;
+    q << na, na, na, ng, ng, ng, nba, nba, nba, nbg, nbg, nbg;
+    C = A * C * A.transpose() + B * q.asDiagonal() * B.transpose();
+    dR = Eigen::Quaterniond(R * dRs).normalized().toRotationMatrix();
+  }
+  ASSERT_GT(C.norm(), 0.0);
+  EXPECT_LT((pre.covariance() - C).norm(), 1e-10 * C.norm());
+  EXPECT_LT((pre.covariance() - pre.covariance().transpose()).norm(), 1e-12 * C.norm());
+}
