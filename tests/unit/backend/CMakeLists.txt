@@ -4,3 +4,4 @@ aquaev_add_test(test_backend_preintegration SOURCES test_backend_preintegration.
 aquaev_add_test(test_backend_factors SOURCES test_backend_factors.cpp DEPS aquaev::backend)
 aquaev_add_test(test_backend_estimator SOURCES test_backend_estimator.cpp DEPS aquaev::backend)
 aquaev_add_test(test_backend_ideal_tracks SOURCES test_backend_ideal_tracks.cpp DEPS aquaev::sim_ideal_run aquaev::sim_io)
+aquaev_add_test(test_backend_covariance SOURCES test_backend_covariance.cpp DEPS aquaev::backend)
