@@ -187,6 +187,9 @@ backend:
     max_coast_s: 1.0
     max_image_speed_ratio: 20.0
     image_speed_floor_px_s: 50.0
+  covariance:
+    enabled: true
+    local_step: composed
 pipeline:
   serial: false
   min_events_per_frame: 200

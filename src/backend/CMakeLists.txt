@@ -10,6 +10,7 @@ aquaev_add_library(backend
     estimator_solve.cpp
     estimator_window.cpp
     estimator_recovery.cpp
+    estimator_covariance.cpp
     covariance.cpp
   DEPS aquaev::core Eigen3::Eigen Ceres::ceres fmt::fmt ${OpenCV_LIBS}
 )

@@ -174,14 +174,12 @@ void Estimator::estimate_newest(FrameResult& res, bool full) {
   frame_outlier_ratio_ = outlier_ratio_;
   if (!full) {
     remove_newest_outliers();
-    return;
-  }
-  const int removed = remove_outliers(pending_outliers_);
-  pending_outliers_.clear();
-  if (removed > 0 && opt_.window.resolve_after_outliers) {
-    solve(res, false);
+  } else if (remove_outliers(pending_outliers_) > 0 && opt_.window.resolve_after_outliers) {
     pending_outliers_.clear();
+    solve(res, false);
   }
+  pending_outliers_.clear();
+  newest_covariance(res);  // of the solve that gave the pose
 }
 
 FrameResult Estimator::finish_frame(Frame& cur, FrameResult& res) {
@@ -196,6 +194,7 @@ FrameResult Estimator::finish_frame(Frame& cur, FrameResult& res) {
     res.state = TrackingState::kLost;
     res.failure = failure.reason;
     res.pose_valid = false;
+    res.covariance_dim = 0;
     reset_after_failure(failure);
     res.T_w_b = last_good_.T_w_b;
     res.reinitialisations = stats_.reinitialisations;
@@ -204,6 +203,7 @@ FrameResult Estimator::finish_frame(Frame& cur, FrameResult& res) {
   if (!res.coasting) coast_since_ns_ = -1;
   res.state = state_;
   res.pose_valid = pose_reportable();
+  if (!res.pose_valid || res.coasting) res.covariance_dim = 0;  // no solve gave this pose
   if (res.pose_valid) remember_good(cur);
   if (cur.keyframe) ++stats_.keyframes;
   int kf = 0;

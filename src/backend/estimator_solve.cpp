@@ -105,16 +105,22 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
   po.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   po.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(po);
-  PoseManifold manifold;
-  const auto loss = make_loss();
+  last_solve_.reset();
+  last_solve_ = std::make_unique<SolveProblem>();
+  SolveProblem& sp = *last_solve_;
+  sp.problem = std::make_unique<ceres::Problem>(po);
+  sp.loss = make_loss();
+  sp.motion_only = motion_only;
+  ceres::Problem& problem = *sp.problem;
+  PoseManifold& manifold = sp.manifold;
+  const auto& loss = sp.loss;
   for (auto& f : window_) {
     problem.AddParameterBlock(f->pose, kPoseSize, &manifold);
     if (imu_active_) {
       problem.AddParameterBlock(f->sb, kSpeedBiasSize);
     }
   }
-  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
+  auto& owned = sp.owned;
   Frame& newest_frame = *window_.back();
   // The local (non-keyframe) step moves the newest state. With the IMU the previous frame's
   // velocity and biases move too (its pose is held), constrained by the IMU factors on both
@@ -171,7 +177,7 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
   if (static_cast<int>(lms.size()) > opt_.window.max_landmarks) {
     lms.resize(static_cast<std::size_t>(opt_.window.max_landmarks));
   }
-  std::vector<VisualFactor> vis;
+  std::vector<VisualFactor>& vis = sp.vis;
   for (Landmark* l : lms) {
     if (motion_only && !newest.obs.count(l->id)) continue;
     problem.AddParameterBlock(&l->rho, 1);

@@ -68,6 +68,17 @@ struct Estimator::VisualFactor {
   std::uint64_t frame = 0;  ///< id of the frame whose observation this is
 };
 
+/// The last solve's problem with what it refers to, kept for the covariance of the newest state
+/// (it points into window frames and landmarks: freed before either changes).
+struct Estimator::SolveProblem {
+  PoseManifold manifold;
+  std::unique_ptr<ceres::LossFunction> loss;
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned;
+  std::vector<VisualFactor> vis;
+  std::unique_ptr<ceres::Problem> problem;  ///< declared last: destroyed first
+  bool motion_only = false;
+};
+
 /// Rotation from a to b as a rotation vector [rad].
 inline Eigen::Vector3d rotation_error(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
   return so3::log(Eigen::Matrix3d(a.linear().transpose() * b.linear()));

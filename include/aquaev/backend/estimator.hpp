@@ -64,6 +64,21 @@ struct FrameResult {
   bool coasting = false;
   int reinitialisations = 0;  ///< total so far
   std::string failure;        ///< reason when state == kLost (or what was coasted over)
+  /// Covariance of this frame's state from the solve that produced it, conditioned on what that
+  /// solve held fixed, so optimistic (docs/backend.md, "Covariance"). Order [dp_w (m), dθ_w
+  /// (rad), dv_w (m/s), db_a, db_g]: position in the world frame, rotation about the world axes
+  /// (R_true = Exp(dθ_w) R_w_b), as nav_msgs/Odometry's pose covariance. Only the upper-left
+  /// covariance_dim x covariance_dim block holds values: 0 = unknown (no solve gave this pose:
+  /// the first frame of a start, coasting, lost, covariance.enabled false), 6 = the pose,
+  /// 15 = the pose, velocity and biases (IMU factors active).
+  int covariance_dim = 0;
+  Eigen::Matrix<double, 15, 15> covariance = Eigen::Matrix<double, 15, 15>::Zero();
+  double covariance_ms = 0.0;  ///< time spent computing it [ms]
+  /// sqrt(trace) of the position covariance [m]: the RMS position error it predicts; NaN when
+  /// unknown.
+  [[nodiscard]] double position_sigma_m() const;
+  /// sqrt(trace) of the rotation covariance [deg]; NaN when unknown.
+  [[nodiscard]] double rotation_sigma_deg() const;
 };
 
 /// Cumulative counters.
@@ -158,8 +173,13 @@ class Estimator {
   bool decide_keyframe(const Frame& f) const;
   int seed_depths();
   void repropagate_if_needed();
-  /// Full window solve, or (motion_only) the newest frame's state against fixed landmarks.
+  /// Full window solve, or (motion_only) the newest frame's state against fixed landmarks. The
+  /// problem is kept in last_solve_ until newest_covariance() has used it.
   void solve(FrameResult& res, bool motion_only);
+  struct SolveProblem;
+  /// Covariance of the newest state from last_solve_ into res (estimator_covariance.cpp); frees
+  /// last_solve_.
+  void newest_covariance(FrameResult& res);
   /// Applies window.outlier_policy to the residuals above window.outlier_px of a full solve;
   /// returns how many observations or depths were removed.
   int remove_outliers(const std::vector<std::pair<std::uint64_t, std::uint64_t>>& outliers);
@@ -246,6 +266,14 @@ class Estimator {
   double frame_outlier_ratio_ = 0.0;  ///< of the newest frame's first (or escalated) solve
   std::uint64_t next_frame_id_ = 0;
   std::vector<MapPoint> archive_;
+  std::unique_ptr<SolveProblem> last_solve_;  ///< the last solve's problem (covariance)
+  /// The pose covariance (world convention) a keyframe's window solve gave it: the error of the
+  /// structure a later local step holds fixed (covariance.local_step composed).
+  struct CovarianceAnchor {
+    std::uint64_t frame_id = 0;
+    Eigen::Matrix<double, 6, 6> pose = Eigen::Matrix<double, 6, 6>::Zero();
+  };
+  std::optional<CovarianceAnchor> covariance_anchor_;
   EstimatorStats stats_;
 };
 

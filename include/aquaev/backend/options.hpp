@@ -257,6 +257,33 @@ struct FailureOptions {
   friend bool operator==(const FailureOptions&, const FailureOptions&) = default;
 };
 
+/// What the covariance of a local step (non-keyframe) is (CovarianceOptions::local_step).
+enum class LocalCovariance {
+  /// Its own marginal, plus the last keyframe's pose covariance (from its window solve) carried
+  /// over as a rigid error of the fixed landmarks and frames.
+  kComposed,
+  /// Its own marginal only: conditioned on the fixed landmarks and frames (far too small as an
+  /// absolute pose covariance; docs/backend.md).
+  kConditional,
+};
+
+/// Covariance of the newest state (FrameResult::covariance; docs/backend.md, "Covariance").
+struct CovarianceOptions {
+  /// Compute it after the solve that gave the newest pose (cost: docs/backend.md); false: every
+  /// covariance is unknown.
+  bool enabled = true;
+  LocalCovariance local_step = LocalCovariance::kComposed;
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled);
+    params::choice(
+        v, "local_step", local_step,
+        {{"composed", LocalCovariance::kComposed}, {"conditional", LocalCovariance::kConditional}});
+  }
+  friend bool operator==(const CovarianceOptions&, const CovarianceOptions&) = default;
+};
+
 /// Everything the back end reads (configuration section `backend`).
 struct BackendOptions {
   bool use_imu = true;  ///< false: stereo events only (constant-velocity/PnP prediction)
@@ -266,6 +293,7 @@ struct BackendOptions {
   WindowOptions window;
   InitOptions init;
   FailureOptions failure;
+  CovarianceOptions covariance;
 
   template <class V>
   void visit(V& v) {
@@ -276,6 +304,7 @@ struct BackendOptions {
     v.section("window", window);
     v.section("init", init);
     v.section("failure", failure);
+    v.section("covariance", covariance);
   }
   friend bool operator==(const BackendOptions&, const BackendOptions&) = default;
 };
