@@ -62,6 +62,22 @@ nav_msgs::Odometry to_odometry(const pipeline::LiveFrame& frame, const std::stri
     m.twist.twist.angular.y = frame.omega_b.y();
     m.twist.twist.angular.z = frame.omega_b.z();
   }
+  // Row-major 6x6; no covariance: -1 in element 0 (sensor_msgs/Imu's "no estimate" marker; an
+  // all-zero matrix would read as certainty to consumers that do not check; docs/ros.md).
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) {
+      m.pose.covariance[static_cast<std::size_t>(6 * i + j)] = frame.pose_covariance(i, j);
+      m.twist.covariance[static_cast<std::size_t>(6 * i + j)] = frame.twist_covariance(i, j);
+    }
+  }
+  if (!frame.has_pose_covariance) {
+    m.pose.covariance.assign(0.0);
+    m.pose.covariance[0] = -1.0;
+  }
+  if (!frame.has_twist_covariance) {
+    m.twist.covariance.assign(0.0);
+    m.twist.covariance[0] = -1.0;
+  }
   return m;
 }
 

@@ -33,8 +33,9 @@ geometry_msgs::TransformStamped to_transform(const Eigen::Isometry3d& T_parent_c
 
 /// nav_msgs/Odometry of a frame with a pose: pose T_w_b in `world`, twist in `body` (linear: the
 /// body velocity when the estimator has one, i.e. with the IMU; angular: the packet's last gyro
-/// sample minus the estimated bias, when there is one; 0 otherwise). The estimator does not
-/// compute a covariance: both covariance matrices are 0 (unknown, see docs/ros.md).
+/// sample minus the estimated bias, when there is one; 0 otherwise). Covariances row-major in the
+/// messages' order (pose: x, y, z, rotation about the world's x, y, z; twist: body frame) from
+/// the frame's; without one, element 0 is -1 and the rest 0 (docs/ros.md).
 nav_msgs::Odometry to_odometry(const pipeline::LiveFrame& frame, const std::string& world,
                                const std::string& body);
 

@@ -26,6 +26,7 @@ namespace {
 struct Received {
   std::mutex mutex;
   nlohmann::json poses = nlohmann::json::array();
+  nlohmann::json covariances = nlohmann::json::array();  // per pose: {pose: [36], twist: [36]}
   std::map<std::string, int> counts;
   nlohmann::json last;  // per topic: a few facts of the last message
   std::map<std::string, std::string> diag_last;
@@ -60,6 +61,7 @@ int main(int argc, char** argv) {
         const auto& p = m->pose.pose;
         r.poses.push_back({m->header.stamp.toNSec(), p.position.x, p.position.y, p.position.z,
                            p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w});
+        r.covariances.push_back({{"pose", m->pose.covariance}, {"twist", m->twist.covariance}});
         r.last["odometry"] = {
             {"frame_id", m->header.frame_id},
             {"child_frame_id", m->child_frame_id},
@@ -122,12 +124,10 @@ int main(int argc, char** argv) {
   }
   spinner.stop();
   std::lock_guard lock(r.mutex);
-  nlohmann::json j{{"poses", r.poses},
-                   {"counts", r.counts},
-                   {"last", r.last},
-                   {"diagnostics_last", r.diag_last},
-                   {"diagnostics_max", r.diag_max},
-                   {"tf", r.tf_frames}};
+  nlohmann::json j{
+      {"poses", r.poses}, {"covariances", r.covariances},    {"counts", r.counts},
+      {"last", r.last},   {"diagnostics_last", r.diag_last}, {"diagnostics_max", r.diag_max},
+      {"tf", r.tf_frames}};
   std::ofstream f(out);
   f << j.dump(1) << '\n';
   ros::shutdown();

@@ -7,6 +7,7 @@
 
 #include <fmt/format.h>
 
+#include "aquaev/backend/so3.hpp"
 #include "aquaev/core/error.hpp"
 #include "aquaev/core/time.hpp"
 #include "aquaev/io/kalibr.hpp"
@@ -58,6 +59,28 @@ Config load_config(const LiveSettings& s) {
 }
 
 /// The input options with the live lookahead (live_options.hpp).
+/// The odometry message's covariances from the estimator's (docs/ros.md). Pose: the estimator's
+/// [p_w, θ_w] block as it is. Twist in the body frame: v_b = R_w_bᵀ v_w, so with R_true =
+/// Exp(dθ_w) R_w_b its error is R_w_bᵀ [v_w]x dθ_w + R_w_bᵀ dv_w; omega_b = gyro - b_g, whose error
+/// is -db_g plus the white noise of one gyro sample (density^2 x rate).
+void set_covariances(const backend::FrameResult& b, const ImuNoise& imu, double noise_scale,
+                     LiveFrame& frame) {
+  frame.has_pose_covariance = frame.has_pose && b.covariance_dim >= 6;
+  if (frame.has_pose_covariance) frame.pose_covariance = b.covariance.topLeftCorner<6, 6>();
+  frame.has_twist_covariance =
+      frame.has_pose_covariance && frame.has_velocity && frame.has_rate && b.covariance_dim >= 15;
+  if (!frame.has_twist_covariance) return;
+  const Eigen::Matrix3d Rt = b.T_w_b.linear().transpose();
+  Eigen::Matrix<double, 6, 15> G = Eigen::Matrix<double, 6, 15>::Zero();
+  G.block<3, 3>(0, 3) = Rt * backend::so3::skew(b.v_w);
+  G.block<3, 3>(0, 6) = Rt;
+  G.block<3, 3>(3, 12) = -Eigen::Matrix3d::Identity();
+  Eigen::Matrix<double, 6, 6> C = G * b.covariance * G.transpose();
+  const double sigma = imu.gyro_noise_density * noise_scale;
+  C.bottomRightCorner<3, 3>().diagonal().array() += sigma * sigma * imu.update_rate_hz;
+  frame.twist_covariance = 0.5 * (C + C.transpose());
+}
+
 io::SourceOptions live_input_options(const Config& c) {
   io::SourceOptions o = c.input;
   o.max_lookahead_ms = c.live.max_lookahead_ms;
@@ -150,6 +173,7 @@ bool LiveSession::next(int timeout_ms, LiveFrame& frame) {
     frame.has_rate = true;
     frame.omega_b = m.current->packet.imu.back().gyro - b.bg;
   }
+  set_covariances(b, m.rig.imu, m.config.backend.imu.noise_scale, frame);
   frame.state = to_live(b.state);
   frame.state_name = backend::to_string(b.state);
   frame.tau_stage = f.tau_stage;

@@ -65,8 +65,26 @@ TEST(RosConvert, OdometryPoseAndBodyFrameTwist) {
   EXPECT_DOUBLE_EQ(m.twist.twist.linear.y, 0.2);
   EXPECT_DOUBLE_EQ(m.twist.twist.angular.x, 0.49);
   EXPECT_DOUBLE_EQ(m.twist.twist.angular.z, 0.22);
-  // No covariance from the estimator: all zero (unknown), documented.
-  for (double c : m.pose.covariance) EXPECT_EQ(c, 0.0);
+  // No covariance: -1 in element 0, the rest 0 (docs/ros.md).
+  for (const auto* cov : {&m.pose.covariance, &m.twist.covariance}) {
+    EXPECT_EQ((*cov)[0], -1.0);
+    for (std::size_t i = 1; i < cov->size(); ++i) EXPECT_EQ((*cov)[i], 0.0);
+  }
+  // With covariances: row-major, element (i, j) at 6 i + j.
+  f.has_pose_covariance = f.has_twist_covariance = true;
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) {
+      f.pose_covariance(i, j) = 10.0 * i + j;
+      f.twist_covariance(i, j) = 100.0 + 10.0 * i + j;
+    }
+  }
+  const auto c = to_odometry(f, "world", "body");
+  EXPECT_EQ(c.pose.covariance[0], 0.0);
+  EXPECT_EQ(c.pose.covariance[1], 1.0);     // (0, 1): x-y
+  EXPECT_EQ(c.pose.covariance[6], 10.0);    // (1, 0)
+  EXPECT_EQ(c.pose.covariance[35], 55.0);   // (5, 5): rotation about z
+  EXPECT_EQ(c.twist.covariance[9], 113.0);  // (1, 3)
+  f.has_pose_covariance = f.has_twist_covariance = false;
   // Without a velocity or rate estimate the twist stays 0.
   f.has_velocity = f.has_rate = false;
   const auto n = to_odometry(f, "world", "body");

@@ -6,6 +6,7 @@
 ///
 /// The bag is simulated once per build tree into <build>/tests/ros/smoke (about 10 s of CPU).
 
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
@@ -16,6 +17,7 @@
 #include <thread>
 #include <utility>
 
+#include <Eigen/Cholesky>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
@@ -175,6 +177,42 @@ class RosNode : public ::testing::Test {
     return std::make_pair(std::move(s), read_json(work_ / "listener.json"));
   }
 
+  /// The odometry's covariances (docs/ros.md): while tracking, the pose's (and with the IMU the
+  /// twist's) is symmetric positive definite; when unknown, element 0 is -1 and the rest 0.
+  static void check_covariances(const nlohmann::json& listener) {
+    const auto& covs = listener.at("covariances");
+    ASSERT_EQ(covs.size(), listener.at("poses").size());
+    int pose_known = 0, twist_known = 0;
+    double max_sigma = 0.0;
+    for (std::size_t k = 0; k < covs.size(); ++k) {
+      for (const char* which : {"pose", "twist"}) {
+        const auto v = covs[k].at(which).get<std::vector<double>>();
+        ASSERT_EQ(v.size(), 36u);
+        const Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> C(v.data());
+        if (C(0, 0) == -1.0) {
+          EXPECT_EQ(C.cwiseAbs().sum(), 1.0) << which << " covariance of pose " << k;
+          continue;
+        }
+        (std::string(which) == "pose" ? pose_known : twist_known) += 1;
+        EXPECT_GT(C.norm(), 0.0) << which << " " << k;
+        EXPECT_LE((C - C.transpose()).cwiseAbs().maxCoeff(), 1e-12 * C.cwiseAbs().maxCoeff())
+            << which << " covariance of pose " << k << " not symmetric";
+        const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(C);
+        EXPECT_EQ(llt.info(), Eigen::Success)
+            << which << " covariance of pose " << k << " not positive definite";
+        if (std::string(which) == "pose")
+          max_sigma = std::max(max_sigma, std::sqrt(C.topLeftCorner<3, 3>().trace()));
+      }
+    }
+    // Unknown only where no solve gave the pose (the first frame of a start, coasting).
+    EXPECT_GE(pose_known, static_cast<int>(0.9 * static_cast<double>(covs.size())));
+    EXPECT_GE(twist_known, static_cast<int>(0.9 * static_cast<double>(covs.size())));
+    std::printf(
+        "odometry covariance: %d of %zu poses with one (twist %d), largest position sigma "
+        "%.4f m\n",
+        pose_known, covs.size(), twist_known, max_sigma);
+  }
+
   fs::path data_, work_;
   double session_rate_ = 1.0;
   std::vector<std::pair<std::string, std::string>> extra_params_;  ///< more ~params for the node
@@ -294,6 +332,7 @@ TEST_F(RosNode, LiveWithoutMergingEqualsTheOfflineRun) {
   std::printf("live without merging: %d frames, %d poses, ATE %.4f m (%.2f %%), as offline\n",
               offline.frames, offline.poses, *offline.ate_rmse_m,
               100 * *offline.ate_rmse_m / *offline.path_length_m);
+  check_covariances(run->second);
 }
 
 TEST_F(RosNode, FourTimesRealTimeKeepsUpOrMergesAndDropsNothing) {

@@ -58,6 +58,14 @@ struct LiveFrame {
   Eigen::Vector3d v_b = Eigen::Vector3d::Zero();  ///< body velocity in the body frame [m/s]
   bool has_rate = false;                          ///< omega_b from the packet's last gyro sample
   Eigen::Vector3d omega_b = Eigen::Vector3d::Zero();  ///< gyro minus estimated bias [rad/s]
+  /// Covariance of [x, y, z, rotation about the world's x, y, z] (nav_msgs/Odometry's order):
+  /// position and rotation in the world frame, from the estimator (backend::FrameResult).
+  bool has_pose_covariance = false;
+  Eigen::Matrix<double, 6, 6> pose_covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  /// Covariance of [v_b, omega_b] (body frame) with the IMU: the velocity's from the estimator,
+  /// the rate's = that of the gyro bias + one gyro sample's white noise.
+  bool has_twist_covariance = false;
+  Eigen::Matrix<double, 6, 6> twist_covariance = Eigen::Matrix<double, 6, 6>::Zero();
   LiveState state = LiveState::kInitializing;
   std::string state_name, tau_stage;
   double tau_ms = 0.0, metric = 0.0;
