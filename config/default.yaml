@@ -42,6 +42,8 @@ frontend:
       max_iterations: 30
       epsilon: 0.01
       min_eig_threshold: 0.0001
+      adaptive_levels: true
+      level_margin: 2.0
   stereo:
     prior: adaptive
     initial_depth_m: 1.0
@@ -62,6 +64,8 @@ frontend:
       max_iterations: 30
       epsilon: 0.01
       min_eig_threshold: 0.0001
+      adaptive_levels: true
+      level_margin: 2.0
   stereo_enabled: true
   smooth_sigma_px: 0.0
 representation:

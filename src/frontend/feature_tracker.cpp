@@ -21,6 +21,7 @@ void FeatureTracker::reset() {
   tracks_.clear();
   prev_pyramid_.clear();
   history_.clear();
+  motion_.reset();
 }
 
 TrackerStats FeatureTracker::process(const cv::Mat& image, const Pyramid& pyramid) {
@@ -48,26 +49,13 @@ void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats)
   const std::size_t n = tracks_.size();
   std::vector<cv::Point2f> p0(n), p1, p0_back;
   for (std::size_t i = 0; i < n; ++i) p0[i] = tracks_[i].uv;
-  p1 = p0;  // zero-motion start
-  std::vector<unsigned char> st_fwd, st_bwd;
-  std::vector<float> err;
-  const cv::Size win(opt_.klt.win_size, opt_.klt.win_size);
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
-                              opt_.klt.max_iterations, opt_.klt.epsilon);
-  cv::calcOpticalFlowPyrLK(prev_pyramid_, pyramid, p0, p1, st_fwd, err, win, opt_.klt.max_level,
-                           crit, 0, opt_.klt.min_eig_threshold);
-  // Backward check with the same (zero-motion) start: it starts at p1, not at p0.
-  p0_back = p1;
-  cv::calcOpticalFlowPyrLK(pyramid, prev_pyramid_, p1, p0_back, st_bwd, err, win,
-                           opt_.klt.max_level, crit, 0, opt_.klt.min_eig_threshold);
-
-  // ok: both KLT directions converged and the forward-backward error is within eps_fb_px.
-  std::vector<unsigned char> ok(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const cv::Point2f e = p0_back[i] - p0[i];
-    ok[i] = st_fwd[i] != 0 && st_bwd[i] != 0 &&
-            static_cast<double>(e.dot(e)) <= opt_.eps_fb_px * opt_.eps_fb_px;
-  }
+  // Forward from zero motion; the backward check starts at the result (zero motion again), so
+  // it does not start where it should end.
+  p1 = p0;
+  std::vector<unsigned char> converged, ok;
+  stats.klt_levels = motion_.levels(opt_.klt);
+  stats.klt_retried = klt_forward_backward(prev_pyramid_, pyramid, p0, p1, {}, p0_back, converged,
+                                           ok, opt_.klt, stats.klt_levels, opt_.eps_fb_px);
   if (opt_.reference_span > 1) refine_against_references(pyramid, p1, ok, stats);
 
   std::vector<Track> kept;
@@ -79,7 +67,7 @@ void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats)
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d uv(p1[i].x, p1[i].y);
     Track t = tracks_[i];
-    if (st_fwd[i] == 0 || st_bwd[i] == 0 || !camera_->in_image(uv, opt_.border_px) ||
+    if (converged[i] == 0 || !camera_->in_image(uv, opt_.border_px) ||
         !camera_->undistort(uv, t.xn)) {
       ++stats.klt_failed;
       continue;
@@ -111,6 +99,7 @@ void FeatureTracker::reject_static(const std::vector<cv::Point2f>& prev_uv, Trac
     const cv::Point2f d = tracks_[i].uv - prev_uv[i];
     flow[i] = std::sqrt(static_cast<double>(d.dot(d)));
   }
+  motion_.update(flow);
   const auto mid = flow.begin() + static_cast<std::ptrdiff_t>(flow.size() / 2);
   std::nth_element(flow.begin(), mid, flow.end());
   stats.median_flow_px = *mid;
@@ -246,8 +235,8 @@ void FeatureTracker::thin_and_detect(const cv::Mat& image, TrackerStats& stats) 
     cv::bitwise_and(mask_, supported_, mask_);
   }
   std::vector<cv::Point2f> corners;
-  cv::goodFeaturesToTrack(image, corners, wanted, opt_.quality_level, opt_.min_distance_px, mask_,
-                          opt_.block_size, /*useHarrisDetector=*/false);
+  detector_.detect(image, mask_, wanted, opt_.quality_level, opt_.min_distance_px, opt_.block_size,
+                   corners);
   for (const auto& c : corners) {
     Track t;
     t.uv = c;

@@ -100,19 +100,16 @@ std::vector<StereoMatch> StereoMatcher::match(const std::vector<StereoQuery>& qu
   stats.prior_ms = sw.lap();
 
   // KLT on the right TS from the prior, then right->left back from p_r + d_hat.
-  std::vector<unsigned char> st_fwd, st_bwd;
-  std::vector<float> err;
-  const cv::Size win(opt_.klt.win_size, opt_.klt.win_size);
-  const cv::TermCriteria crit(cv::TermCriteria::COUNT | cv::TermCriteria::EPS,
-                              opt_.klt.max_iterations, opt_.klt.epsilon);
-  cv::calcOpticalFlowPyrLK(left, right, pl, pr, st_fwd, err, win, opt_.klt.max_level, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW, opt_.klt.min_eig_threshold);
-  for (std::size_t i = 0; i < n; ++i) pl_back[i] = pr[i] + cv::Point2f(d_hat[i].x(), d_hat[i].y());
-  cv::calcOpticalFlowPyrLK(right, left, pr, pl_back, st_bwd, err, win, opt_.klt.max_level, crit,
-                           cv::OPTFLOW_USE_INITIAL_FLOW, opt_.klt.min_eig_threshold);
+  std::vector<cv::Point2f> back_offset(n);
+  for (std::size_t i = 0; i < n; ++i) back_offset[i] = cv::Point2f(d_hat[i].x(), d_hat[i].y());
+  std::vector<unsigned char> converged, fb_ok;
+  stats.klt_levels = motion_.levels(opt_.klt);
+  stats.klt_retried = klt_forward_backward(left, right, pl, pr, back_offset, pl_back, converged,
+                                           fb_ok, opt_.klt, stats.klt_levels, opt_.eps_fb_px);
   stats.klt_ms = sw.lap();
+  std::vector<double> moved;  // how far the KLT went from its start: next frame's levels
+  moved.reserve(n);
 
-  const double eps2 = opt_.eps_fb_px * opt_.eps_fb_px;
   const auto& eo = opt_.epipolar_offset;
   std::vector<std::uint64_t> ids;
   std::vector<Eigen::Vector2f> d_acc;
@@ -121,13 +118,11 @@ std::vector<StereoMatch> StereoMatcher::match(const std::vector<StereoQuery>& qu
   for (std::size_t i = 0; i < n; ++i) {
     const Eigen::Vector2d uv_r(pr[i].x, pr[i].y);
     Eigen::Vector2d xn_r;
-    if (st_fwd[i] == 0 || st_bwd[i] == 0 || !rig_.right->in_image(uv_r) ||
-        !rig_.right->undistort(uv_r, xn_r)) {
+    if (converged[i] == 0 || !rig_.right->in_image(uv_r) || !rig_.right->undistort(uv_r, xn_r)) {
       ++stats.klt_failed;
       continue;
     }
-    const cv::Point2f e = pl_back[i] - pl[i];
-    if (static_cast<double>(e.dot(e)) >= eps2) {  // paper: keep || p_l - p_l_hat || < eps_fb
+    if (fb_ok[i] == 0) {  // paper: keep || p_l - p_l_hat || < eps_fb (<= here)
       ++stats.fb_rejected;
       continue;
     }
@@ -156,6 +151,8 @@ std::vector<StereoMatch> StereoMatcher::match(const std::vector<StereoQuery>& qu
     out[i].xn_right = xn_r;
     ids.push_back(queries[i].id);
     d_acc.emplace_back(pl[i].x - pr[i].x, pl[i].y - pr[i].y);  // Eq. 17
+    const cv::Point2f step = pr[i] - out[i].start;
+    moved.push_back(std::sqrt(static_cast<double>(step.dot(step))));
   }
   stats.matched = static_cast<int>(ids.size());
   if (eo.enabled) {
@@ -166,6 +163,7 @@ std::vector<StereoMatch> StereoMatcher::match(const std::vector<StereoQuery>& qu
 
   sw.lap();
   prior_.update(ids, d_acc);  // D_k for the next frame
+  motion_.update(std::move(moved));
   stats.prior_ms += sw.lap();
   return out;
 }

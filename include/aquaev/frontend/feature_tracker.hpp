@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include "aquaev/core/camera.hpp"
+#include "aquaev/frontend/corner_detector.hpp"
 #include "aquaev/frontend/options.hpp"
 #include "aquaev/frontend/pyramid.hpp"
 
@@ -41,6 +42,8 @@ struct TrackerStats {
   int detected = 0;           ///< new features
   int static_rejected = 0;    ///< tracks that stood still while the scene moved
   double median_flow_px = 0;  ///< median frame-to-frame motion of the tracked features [px]
+  int klt_levels = 0;         ///< pyramid levels of the frame-to-frame KLT (adaptive_levels)
+  int klt_retried = 0;        ///< points tracked again with klt.max_level after failing
   double klt_ms = 0, ransac_ms = 0, detect_ms = 0;
 };
 
@@ -72,12 +75,14 @@ class FeatureTracker {
   TrackerOptions opt_;
   std::shared_ptr<const CameraModel> camera_;
   Pyramid prev_pyramid_;
+  MotionBound motion_;            ///< recent frame-to-frame motion: the KLT's levels
   std::vector<Pyramid> history_;  ///< pyramids of the last reference_span frames (ring)
   std::int64_t frame_ = -1;       ///< number of the frame being processed
   std::vector<Track> tracks_;
   std::uint64_t next_id_ = 0;
   double flow_px_ = 0.0;  ///< accumulated median flow of the tracks since the start [px]
   cv::Mat mask_;
+  CornerDetector detector_;
   cv::Mat active_, density_, supported_;  ///< support scratch (thin_and_detect)
 };
 

@@ -14,6 +14,13 @@ struct KltOptions {
   int max_iterations = 30;          ///< per level
   double epsilon = 0.01;            ///< stop when the update is below this [px]
   double min_eig_threshold = 1e-4;  ///< cv::calcOpticalFlowPyrLK minEigThreshold
+  /// Levels from the motion (docs/frontend.md, "Pyramid levels"): a pyramid of L levels above
+  /// the image captures about win_size / 4 * 2^L px; each frame uses the fewest levels that
+  /// capture level_margin x the recent motion (the 90th percentile of the last frame's
+  /// displacements, remembered with a halving per frame), and points that fail with fewer
+  /// levels are tracked again with max_level. false: always max_level.
+  bool adaptive_levels = true;
+  double level_margin = 2.0;
 
   template <class V>
   void visit(V& v) {
@@ -22,6 +29,8 @@ struct KltOptions {
     v("max_iterations", max_iterations, params::at_least(1));
     v("epsilon", epsilon, params::positive());
     v("min_eig_threshold", min_eig_threshold, params::positive());
+    v("adaptive_levels", adaptive_levels);
+    v("level_margin", level_margin, params::at_least(1.0));
   }
   friend bool operator==(const KltOptions&, const KltOptions&) = default;
 };

@@ -49,6 +49,8 @@ struct StereoStats {
   int prior_from_seed = 0;    ///< no match yet: seed from initial_depth_m (or zero)
   double prior_ms = 0;        ///< computing the priors and writing D_k back
   double klt_ms = 0;          ///< both KLT passes
+  int klt_levels = 0;         ///< pyramid levels used (KltOptions::adaptive_levels)
+  int klt_retried = 0;        ///< queries tracked again with klt.max_level after failing
 };
 
 /// Matches left features into the right time surface (KLT from p_l - d_hat, forward-backward
@@ -66,7 +68,10 @@ class StereoMatcher {
   [[nodiscard]] double epipolar_offset_px() const { return offset_.offset_px(); }
   /// Forgets the disparity history (the next frame starts from the seed again). The epipolar
   /// offset is a property of the calibration and is kept.
-  void reset() { prior_.reset(); }
+  void reset() {
+    prior_.reset();
+    motion_.reset();
+  }
 
  private:
   [[nodiscard]] Eigen::Vector2f seed_disparity(const StereoQuery& q) const;
@@ -83,6 +88,7 @@ class StereoMatcher {
   Eigen::Matrix3d E_;  ///< essential matrix of the rig: xn_r^T E xn_l = 0
   DisparityPrior prior_;
   EpipolarOffsetEstimator offset_;  ///< epipolar offset estimate [right px]
+  MotionBound motion_;              ///< how far the KLT moved from the priors: its levels
 };
 
 }  // namespace aquaev::frontend

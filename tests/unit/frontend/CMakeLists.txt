@@ -5,5 +5,7 @@ aquaev_add_test(test_frontend
     test_frontend_stereo.cpp
     test_frontend_frontend.cpp
     test_frontend_epipolar_offset.cpp
+    test_frontend_corners.cpp
+    test_frontend_pyramid.cpp
   DEPS aquaev::frontend aquaev::frontend_synthetic
 )
