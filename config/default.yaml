@@ -213,3 +213,4 @@ live:
   max_waiting_packets: 1
   max_queued_events: 4000000
   max_lookahead_ms: 2000.0
+  solve_budget_periods: 1.0

@@ -160,7 +160,7 @@ Estimator::Frame& Estimator::push_frame(std::unique_ptr<Frame> f) {
 void Estimator::estimate_newest(FrameResult& res, bool full) {
   solve(res, !full);
   const auto& s = opt_.solver;
-  if (!full &&
+  if (!full && solve_budget_left_s(res) > 0.0 &&
       (outlier_ratio_ > s.escalate_outlier_ratio || res.reproj_rms_px > s.escalate_rms_px)) {
     // Many residuals disagree: maybe the state, not the tracks. Solve the window before removing
     // anything.

@@ -198,7 +198,7 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
   // No explicit ordering: a ParameterBlockOrdering sorts blocks by address, which would make the
   // floating-point result depend on heap layout; Ceres' own Schur ordering is stable.
   so.max_num_iterations = opt_.solver.max_iterations;
-  so.max_solver_time_in_seconds = opt_.solver.max_solve_time_s;
+  so.max_solver_time_in_seconds = std::max(solve_budget_left_s(res), 1e-4);
   so.num_threads = opt_.solver.num_threads;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
@@ -238,6 +238,10 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   res.solve_ms += ms;
   stats_.total_solve_ms += ms;
+}
+
+double Estimator::solve_budget_left_s(const FrameResult& res) const {
+  return opt_.solver.max_solve_time_s - res.solve_ms * 1e-3;
 }
 
 int Estimator::remove_newest_outliers() {

@@ -1,5 +1,6 @@
 #include "aquaev/pipeline/live_session.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -55,6 +56,10 @@ Config load_config(const LiveSettings& s) {
     throw InputError("no left event topic: set ~left_topic (input.left_topic is empty)");
   if (c.backend.use_imu && c.input.imu_topic.empty())
     throw InputError("no IMU topic: set ~imu_topic, or ~no_imu to run on stereo events only");
+  if (c.live.solve_budget_periods > 0.0 && c.input.packet_rate_hz > 0.0) {
+    c.backend.solver.max_solve_time_s = std::min(
+        c.backend.solver.max_solve_time_s, c.live.solve_budget_periods / c.input.packet_rate_hz);
+  }
   return c;
 }
 

@@ -185,6 +185,8 @@ class Estimator {
   int remove_outliers(const std::vector<std::pair<std::uint64_t, std::uint64_t>>& outliers);
   /// After a local step: drops the newest frame's observations that were outliers (kLandmark
   /// policy: their depths); returns how many.
+  /// What is left of backend.solver.max_solve_time_s for this frame's solves [s].
+  [[nodiscard]] double solve_budget_left_s(const FrameResult& res) const;
   int remove_newest_outliers();
   /// The newest frame's state: a local step, escalated to a full solve when it leaves many
   /// outliers (solver.escalate_*), then outlier removal.

@@ -62,9 +62,12 @@ enum class RobustLoss { kNone, kHuber, kCauchy };
 
 /// Ceres solve of the sliding window.
 struct SolverOptions {
-  int max_iterations = 8;          ///< Levenberg-Marquardt iterations per solve
-  double max_solve_time_s = 0.05;  ///< wall-clock budget per solve [s]
-  int num_threads = 1;             ///< 1 keeps the result deterministic
+  int max_iterations = 8;  ///< Levenberg-Marquardt iterations per solve
+  /// Wall-clock budget of one frame's solves together [s] (the local step, an escalation, the
+  /// window solve and its re-solve after outliers): each solve gets what the earlier ones left,
+  /// and the optional re-solves are skipped once it is spent. Serial mode: unlimited.
+  double max_solve_time_s = 0.05;
+  int num_threads = 1;  ///< 1 keeps the result deterministic
   RobustLoss loss = RobustLoss::kHuber;
   double loss_scale_px = 1.5;  ///< robust kernel scale [px]
   /// Reprojection noise [px]: sets the weight of vision against the IMU. 1.5 is VINS-Mono's value

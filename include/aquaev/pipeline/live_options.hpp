@@ -26,12 +26,18 @@ struct LiveOptions {
   /// transport skew between topics, which grows with a busy machine and with the playback rate
   /// (a skew of s ms wall is rate x s ms of data). Costs memory (this much data held), not latency.
   double max_lookahead_ms = 2000.0;
+  /// Live, one frame's back-end solves may take at most this many packet periods
+  /// (1 / input.packet_rate_hz) of wall time together: backend.solver.max_solve_time_s becomes
+  /// the smaller of the two (docs/ros.md, latency). A window solve cut short continues from its
+  /// state at the next keyframe. 0: backend.solver.max_solve_time_s as configured.
+  double solve_budget_periods = 1.0;
 
   template <class V>
   void visit(V& v) {
     v("max_waiting_packets", max_waiting_packets, params::positive());
     v("max_queued_events", max_queued_events, params::positive());
     v("max_lookahead_ms", max_lookahead_ms, params::positive());
+    v("solve_budget_periods", solve_budget_periods, params::non_negative());
   }
   friend bool operator==(const LiveOptions&, const LiveOptions&) = default;
 };
