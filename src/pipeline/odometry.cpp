@@ -68,7 +68,10 @@ FrameOutput Odometry::process(const StereoEventPacket& packet) {
   out.metric = std::numeric_limits<double>::quiet_NaN();
   integrate_events(packet, out);
   measure_image_speed(packet.t_ref_ns);
+  out.events_ms = elapsed_ms(start);
+  const auto t_speed = std::chrono::steady_clock::now();
   const bool tau_ready = choose_tau(packet.t_ref_ns, out);
+  out.speed_ms = elapsed_ms(t_speed);
   if (tau_ready && holding_still()) {
     // Nothing moves: the last tracks, unchanged, at this time. The surfaces keep integrating
     // every event; tracking resumes from the last tracked image once the image moves again.
@@ -153,6 +156,7 @@ bool Odometry::choose_tau(TimeNs t_ref_ns, FrameOutput& out) {
   const bool waiting = outcome == representation::PacketOutcome::kWaiting;
   out.tau_stage = waiting ? "waiting" : stage_name(tau_->stage());
   return !waiting;
+  out.tau_ctrl_ms = elapsed_ms(t0);
 }
 
 void Odometry::render_time_surfaces(TimeNs t_ref_ns, double tau_ms, FrameOutput& out) {

@@ -51,6 +51,10 @@ struct FrameOutput {
   /// the adaptive disparity prior.
   double metric_ms = 0.0, bo_ms = 0.0, search_ms = 0.0, prior_ms = 0.0;
 };
+  /// The stages before tracking, on every packet [ms] (`aquaev bench cost`): events_ms
+  /// denoising and the time-surface update (integrate_events), speed_ms the image speed,
+  /// tau_ctrl_ms the tau controller's call (includes bo_ms / search_ms when those ran).
+  double events_ms = 0.0, speed_ms = 0.0, tau_ctrl_ms = 0.0;
 
 /// Stereo event odometry: feed packets in time order, read poses out.
 class Odometry {
