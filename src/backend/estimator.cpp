@@ -444,4 +444,10 @@ std::vector<MapPoint> Estimator::map_points() const {
   return out;
 }
 
+std::vector<MapPoint> Estimator::take_archived_points() {
+  std::vector<MapPoint> out;
+  out.swap(archive_);
+  return out;
+}
+
 }  // namespace aquaev::backend

@@ -2,6 +2,7 @@
 aquaev_add_library(pipeline
   SOURCES
     odometry.cpp
+    map_archive.cpp
   DEPS aquaev::core aquaev::representation aquaev::frontend aquaev::backend
 )
 # aquaev_pipeline_run: whole-input runs that write the run's files (apps and benchmarks use it).

@@ -54,7 +54,8 @@ Odometry::Odometry(const Config& config, const StereoRig& rig)
                                                            config_.representation.metric)),
       metric_(config_.representation.metric),
       frontend_(config_.frontend, rig),
-      estimator_(rig, config_.backend) {
+      estimator_(rig, config_.backend),
+      archive_(static_cast<std::size_t>(config_.pipeline.map_archive_max_points)) {
   // Fixed-tau mode (the ablation baselines): no stage 1, no stage 2.
   if (!config_.pipeline.adaptive_tau) tau_->freeze();
 }
@@ -67,11 +68,11 @@ FrameOutput Odometry::process(const StereoEventPacket& packet) {
   out.t_ns = packet.t_ref_ns;
   out.metric = std::numeric_limits<double>::quiet_NaN();
   integrate_events(packet, out);
-  measure_image_speed(packet.t_ref_ns);
   out.events_ms = elapsed_ms(start);
   const auto t_speed = std::chrono::steady_clock::now();
-  const bool tau_ready = choose_tau(packet.t_ref_ns, out);
+  measure_image_speed(packet.t_ref_ns);
   out.speed_ms = elapsed_ms(t_speed);
+  const bool tau_ready = choose_tau(packet.t_ref_ns, out);
   if (tau_ready && holding_still()) {
     // Nothing moves: the last tracks, unchanged, at this time. The surfaces keep integrating
     // every event; tracking resumes from the last tracked image once the image moves again.
@@ -155,8 +156,8 @@ bool Odometry::choose_tau(TimeNs t_ref_ns, FrameOutput& out) {
   out.tau_ms = tau_->tau_ms();
   const bool waiting = outcome == representation::PacketOutcome::kWaiting;
   out.tau_stage = waiting ? "waiting" : stage_name(tau_->stage());
-  return !waiting;
   out.tau_ctrl_ms = elapsed_ms(t0);
+  return !waiting;
 }
 
 void Odometry::render_time_surfaces(TimeNs t_ref_ns, double tau_ms, FrameOutput& out) {
@@ -188,6 +189,7 @@ void Odometry::estimate(FrameOutput& out) {
   last_frame_tracking_ =
       out.backend.pose_valid && out.backend.state == backend::TrackingState::kTracking;
   out.backend_ms = elapsed_ms(start);
+  archive_.add(estimator_.take_archived_points());
 }
 
 void Odometry::update_tau_stage(const FrameOutput& out) {
@@ -208,7 +210,14 @@ void Odometry::update_tau_stage(const FrameOutput& out) {
   if (!tracking && tau_->stage() == representation::TauStage::kOnline) tau_->freeze();
 }
 
-std::vector<backend::MapPoint> Odometry::map_points() const { return estimator_.map_points(); }
+std::vector<backend::MapPoint> Odometry::map_points() const {
+  std::vector<backend::MapPoint> out(archive_.points().begin(), archive_.points().end());
+  const auto current = estimator_.map_points();  // its archive is taken after every frame
+  out.insert(out.end(), current.begin(), current.end());
+  return out;
+}
+
+std::vector<backend::MapPoint> Odometry::take_archived_map_points() { return archive_.take(); }
 
 const backend::EstimatorStats& Odometry::estimator_stats() const { return estimator_.stats(); }
 

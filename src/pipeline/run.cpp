@@ -58,15 +58,25 @@ std::string diagnostics_row(const FrameOutput& f) {
       f.tau_ctrl_ms);
 }
 
-void write_ply(const std::filesystem::path& path, const std::vector<backend::MapPoint>& points) {
+std::string ply_vertex(const backend::MapPoint& p) {
+  return fmt::format("{:.5f} {:.5f} {:.5f} {}\n", p.p_w.x(), p.p_w.y(), p.p_w.z(), p.observations);
+}
+
+/// map.ply: the vertices already streamed to `part` (count `streamed`, copied as they are), then
+/// `points`.
+void write_ply(const std::filesystem::path& path, const std::filesystem::path& part,
+               std::uint64_t streamed, const std::vector<backend::MapPoint>& points) {
   auto out = open_output(path);
   out << "ply\nformat ascii 1.0\ncomment AquaEV map: landmarks in the world frame [m]\n"
-      << "element vertex " << points.size() << "\nproperty float x\nproperty float y\n"
+      << "element vertex " << streamed + points.size() << "\nproperty float x\nproperty float y\n"
       << "property float z\nproperty int observations\nend_header\n";
-  for (const auto& p : points) {
-    out << fmt::format("{:.5f} {:.5f} {:.5f} {}\n", p.p_w.x(), p.p_w.y(), p.p_w.z(),
-                       p.observations);
+  if (streamed > 0) {
+    std::ifstream in(part, std::ios::binary);
+    if (!in) throw InputError(fmt::format("cannot read '{}'", part.string()));
+    out << in.rdbuf();
   }
+  for (const auto& p : points) out << ply_vertex(p);
+  if (!out) throw InputError(fmt::format("cannot write '{}'", path.string()));
 }
 
 /// Fraction of [t0, t1] covered by the intervals between consecutive estimated poses that are at
@@ -91,7 +101,9 @@ nlohmann::json RunSummary::to_json() const {
                    {"duration_s", duration_s},
                    {"processing_s", processing_s},
                    {"realtime_factor", realtime_factor},
-                   {"reinitialisations", reinitialisations}};
+                   {"reinitialisations", reinitialisations},
+                   {"map_points", map_points},
+                   {"map_points_dropped", map_points_dropped}};
   if (ate_rmse_m) j["ate_rmse_m"] = *ate_rmse_m;
   if (ate_std_m) j["ate_std_m"] = *ate_std_m;
   if (path_length_m) j["gt_path_length_m"] = *path_length_m;
@@ -125,6 +137,13 @@ RunRecorder::RunRecorder(const std::string& out_dir, const std::string& gt_path,
   diagnostics_ << '\n';
 }
 
+void RunRecorder::add_map_points(const std::vector<backend::MapPoint>& points) {
+  if (points.empty()) return;
+  if (!map_part_.is_open()) map_part_ = open_output(dir_ / "map.ply.part");
+  for (const auto& p : points) map_part_ << ply_vertex(p);
+  map_part_points_ += points.size();
+}
+
 void RunRecorder::add(const FrameOutput& frame, double processing_s,
                       std::span<const double> extra) {
   if (extra.size() != extra_columns_)
@@ -151,7 +170,13 @@ RunSummary RunRecorder::finish(const Odometry& odometry, const nlohmann::json& e
 
   eval::write_trajectory((dir_ / "trajectory.tum").string(), estimate_,
                          eval::TrajectoryFormat::kTum);
-  write_ply(dir_ / "map.ply", odometry.map_points());
+  const auto remaining = odometry.map_points();
+  const std::filesystem::path part = dir_ / "map.ply.part";
+  if (map_part_.is_open()) map_part_.close();
+  write_ply(dir_ / "map.ply", part, map_part_points_, remaining);
+  std::filesystem::remove(part);
+  summary_.map_points = map_part_points_ + remaining.size();
+  summary_.map_points_dropped = odometry.map_points_dropped();
 
   // The recording starts at the source's first stamp (any stream), else at the first frame.
   const TimeNs start =
@@ -197,6 +222,7 @@ RunSummary run_sequence(io::EventSource& source, const StereoRig& rig, const Con
     const FrameOutput frame = odometry.process(*packet);
     recorder.add(frame,
                  std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    recorder.add_map_points(odometry.take_archived_map_points());
     if (options.on_frame) {
       options.on_frame(frame, to_seconds(packet->t_ref_ns - t_begin),
                        recorder.summary().processing_s);

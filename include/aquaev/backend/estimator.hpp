@@ -124,6 +124,9 @@ class Estimator {
 
   /// Landmarks: those that left the window (archived with their last estimate) and the current.
   [[nodiscard]] std::vector<MapPoint> map_points() const;
+  /// Moves the archived landmarks (those that left the window) out; map_points() then holds only
+  /// the ones archived since and the current. Lets a caller bound or stream the map.
+  [[nodiscard]] std::vector<MapPoint> take_archived_points();
   [[nodiscard]] const EstimatorStats& stats() const { return stats_; }
   [[nodiscard]] TrackingState state() const { return state_; }
   [[nodiscard]] const BackendOptions& options() const { return opt_; }

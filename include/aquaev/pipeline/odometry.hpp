@@ -13,6 +13,7 @@
 #include "aquaev/core/types.hpp"
 #include "aquaev/frontend/frontend.hpp"
 #include "aquaev/pipeline/config.hpp"
+#include "aquaev/pipeline/map_archive.hpp"
 #include "aquaev/representation/event_filter.hpp"
 #include "aquaev/representation/tau_controller.hpp"
 #include "aquaev/representation/time_surface.hpp"
@@ -50,11 +51,11 @@ struct FrameOutput {
   /// tau controller's call (an online round only when run inline, i.e. serial mode), prior_ms
   /// the adaptive disparity prior.
   double metric_ms = 0.0, bo_ms = 0.0, search_ms = 0.0, prior_ms = 0.0;
-};
   /// The stages before tracking, on every packet [ms] (`aquaev bench cost`): events_ms
   /// denoising and the time-surface update (integrate_events), speed_ms the image speed,
   /// tau_ctrl_ms the tau controller's call (includes bo_ms / search_ms when those ran).
   double events_ms = 0.0, speed_ms = 0.0, tau_ctrl_ms = 0.0;
+};
 
 /// Stereo event odometry: feed packets in time order, read poses out.
 class Odometry {
@@ -68,8 +69,15 @@ class Odometry {
   /// sparse to be tracked.
   FrameOutput process(const StereoEventPacket& packet);
 
-  /// Landmarks of the map so far.
+  /// Landmarks of the map so far: the archived ones not yet taken (oldest first, at most
+  /// pipeline.map_archive_max_points) and the estimator's current ones.
   [[nodiscard]] std::vector<backend::MapPoint> map_points() const;
+  /// Moves the archived landmarks out (to stream the map to disk); map_points() keeps the rest.
+  [[nodiscard]] std::vector<backend::MapPoint> take_archived_map_points();
+  /// Archived landmarks dropped because nobody took them and the archive was full.
+  [[nodiscard]] std::uint64_t map_points_dropped() const { return archive_.dropped(); }
+  /// Archived landmarks held now (for the soak bench).
+  [[nodiscard]] std::size_t archived_map_points() const { return archive_.size(); }
   [[nodiscard]] const backend::EstimatorStats& estimator_stats() const;
   [[nodiscard]] const Config& config() const { return config_; }
   /// The last rendered left/right time surfaces (for figures).
@@ -99,6 +107,7 @@ class Odometry {
   representation::TsMetric metric_;  ///< M(tau) of each frame's left surface (diagnostics)
   frontend::Frontend frontend_;
   backend::Estimator estimator_;
+  MapArchive archive_;  ///< landmarks that left the estimator's window, bounded
   cv::Mat ts_img_left_, ts_img_right_;
   FrameTracks tracks_;
   double image_speed_px_s_ = -1.0;

@@ -38,6 +38,11 @@ struct PipelineOptions {
   /// and a long stop ends in a re-initialisation (the behaviour before).
   bool hold_when_still = true;
   double still_speed_px_s = 4.0;
+  /// Landmarks that left the estimator's window are kept for the map (map.ply) up to this many;
+  /// beyond it the oldest are dropped and counted (summary.json map_points_dropped). `aquaev run`
+  /// streams them to disk as they come, so this bounds only what a caller leaves undrained
+  /// (Odometry::take_archived_map_points). 0 = unbounded. 50000 points are about 2 MB.
+  int map_archive_max_points = 50000;
 
   template <class V>
   void visit(V& v) {
@@ -51,6 +56,7 @@ struct PipelineOptions {
     v("image_speed_min_samples", image_speed_min_samples, params::at_least(1));
     v("hold_when_still", hold_when_still);
     v("still_speed_px_s", still_speed_px_s, params::non_negative());
+    v("map_archive_max_points", map_archive_max_points, params::non_negative());
   }
   friend bool operator==(const PipelineOptions&, const PipelineOptions&) = default;
 };

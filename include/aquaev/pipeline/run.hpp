@@ -2,6 +2,7 @@
 /// \file Runs the pipeline over a whole input and writes the run's files: trajectory.tum,
 /// diagnostics.csv, map.ply and summary.json (docs/pipeline.md describes each).
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -38,6 +39,8 @@ struct RunSummary {
   double processing_s = 0.0;     ///< wall time spent in Odometry::process
   double realtime_factor = 0.0;  ///< processing_s / duration_s (< 1 is faster than real time)
   int reinitialisations = 0;
+  std::uint64_t map_points = 0;          ///< landmarks in map.ply
+  std::uint64_t map_points_dropped = 0;  ///< archived landmarks dropped (map_archive_max_points)
   std::optional<double> ate_rmse_m, ate_std_m;
   std::optional<double> path_length_m;  ///< of the ground truth, when given
   /// Data time from the start of the recording (the source's first stamp) to the first estimated
@@ -62,6 +65,10 @@ class RunRecorder {
   /// One processed frame; `processing_s` is the wall time its Odometry::process took;
   /// `extra` holds one value per extra column.
   void add(const FrameOutput& frame, double processing_s, std::span<const double> extra = {});
+  /// Landmarks that left the estimator's window (Odometry::take_archived_map_points): appended to
+  /// a part file at once, so that the map of a long run is not held in memory; finish() writes
+  /// map.ply from it and the odometry's remaining points.
+  void add_map_points(const std::vector<backend::MapPoint>& points);
   /// The recording's first stamp (any stream), from which summary.json's first_pose_s counts;
   /// without it, the first frame's time.
   void set_recording_start(TimeNs t_ns) { t_recording_ = t_ns; }
@@ -76,6 +83,8 @@ class RunRecorder {
   std::optional<eval::Trajectory> gt_;
   std::size_t extra_columns_;
   std::ofstream diagnostics_;
+  std::ofstream map_part_;  ///< map.ply.part: streamed landmarks (add_map_points)
+  std::uint64_t map_part_points_ = 0;
   eval::Trajectory estimate_;
   RunSummary summary_;
   TimeNs t_begin_ = -1, t_last_ = -1;

@@ -1,3 +1,5 @@
 # The live queue and overload policy, and the live input against the offline reader (no ROS).
 aquaev_add_test(test_pipeline_live SOURCES test_pipeline_live.cpp
   DEPS aquaev::pipeline_live aquaev::representation aquaev::io)
+# The bounded store of landmarks that left the estimator's window (issue #16).
+aquaev_add_test(test_pipeline_map_archive SOURCES test_map_archive.cpp DEPS aquaev::pipeline)
