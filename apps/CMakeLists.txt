@@ -28,3 +28,4 @@ add_subdirectory(suite)  # bench suite: Table I / IV, figures, report.html
 target_sources(aquaev PRIVATE cmd_bench_suite.cpp)
 target_link_libraries(aquaev PRIVATE aquaev_bench_suite)
 target_sources(aquaev PRIVATE cmd_bench_robustness.cpp)  # bench robustness: randomised sequences
+target_sources(aquaev PRIVATE cmd_bench_cost.cpp cmd_bench_soak.cpp)  # bench cost, soak: CPU, RSS (docs/performance.md)

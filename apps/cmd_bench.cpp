@@ -16,6 +16,8 @@ void add_bench_command(CLI::App& app) {
   add_bench_tracks(*bench);
   add_bench_suite(*bench);
   add_bench_robustness(*bench);
+  add_bench_cost(*bench);
+  add_bench_soak(*bench);
 }
 
 }  // namespace aquaev::app

@@ -21,5 +21,7 @@ void add_bench_backend(CLI::App& bench);
 void add_bench_tracks(CLI::App& bench);
 void add_bench_suite(CLI::App& bench);
 void add_bench_robustness(CLI::App& bench);
+void add_bench_cost(CLI::App& bench);
+void add_bench_soak(CLI::App& bench);
 
 }  // namespace aquaev::app

@@ -1,7 +1,7 @@
 # `aquaev bench suite` and `aquaev bench robustness` helpers (tables, run folders, child
 # processes), kept in a library so that their tests can check them on fake run folders without
 # running anything.
-add_library(aquaev_bench_suite STATIC suite.cpp runner.cpp robustness.cpp)
+add_library(aquaev_bench_suite STATIC suite.cpp runner.cpp robustness.cpp cost.cpp)
 target_include_directories(aquaev_bench_suite PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/..")
 target_link_libraries(aquaev_bench_suite PUBLIC aquaev::core nlohmann_json::nlohmann_json
                       PRIVATE fmt::fmt)
@@ -12,6 +12,10 @@ if(AQUAEV_BUILD_TESTS)
   aquaev_add_test(test_bench_suite
     SOURCES "${AQUAEV_SOURCE_DIR}/tests/unit/bench_suite/test_bench_suite.cpp"
     DEPS aquaev_bench_suite aquaev::io aquaev::pipeline)
+
+  aquaev_add_test(test_bench_cost
+    SOURCES "${AQUAEV_SOURCE_DIR}/tests/unit/bench_suite/test_bench_cost.cpp"
+    DEPS aquaev_bench_suite)
 
   # End to end (label e2e): the suite on the smoke scenario, 2 s, two configurations.
   aquaev_add_test(test_e2e_bench_suite

@@ -10,6 +10,8 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <sched.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -33,6 +35,15 @@ pid_t spawn(const Job& job) {
   const pid_t pid = fork();
   if (pid < 0) throw InputError(fmt::format("fork failed: {}", std::strerror(errno)));
   if (pid == 0) {
+    if (!job.cpus.empty()) {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      for (int c : job.cpus) CPU_SET(c, &set);
+      if (::sched_setaffinity(0, sizeof(set), &set) != 0) {
+        std::fprintf(stderr, "sched_setaffinity failed: %s\n", std::strerror(errno));
+        ::_exit(126);
+      }
+    }
     const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       ::dup2(fd, STDOUT_FILENO);
@@ -61,7 +72,8 @@ void run_jobs(std::vector<Job> list, int jobs) {
       running.emplace(pid, Running{std::move(job), std::chrono::steady_clock::now()});
     }
     int status = 0;
-    const pid_t pid = ::waitpid(-1, &status, 0);
+    rusage usage{};
+    const pid_t pid = ::wait4(-1, &status, 0, &usage);
     if (pid < 0) {
       if (errno == EINTR) continue;
       throw InputError(fmt::format("waitpid failed: {}", std::strerror(errno)));
@@ -75,6 +87,13 @@ void run_jobs(std::vector<Job> list, int jobs) {
                                            : -1;
     const Job job = std::move(it->second.job);
     running.erase(it);
+    if (job.on_usage) {
+      const auto seconds = [](const timeval& tv) {
+        return static_cast<double>(tv.tv_sec) + 1e-6 * static_cast<double>(tv.tv_usec);
+      };
+      job.on_usage(ChildUsage{seconds(usage.ru_utime), seconds(usage.ru_stime),
+                              static_cast<double>(usage.ru_maxrss) / 1024.0});
+    }
     if (job.on_exit) job.on_exit(code, wall);
     if (job.then) {
       auto next = job.then(code);

@@ -250,7 +250,7 @@ ImuSample Simulator::next_imu_sample() {
   const Eigen::Vector3d ng(imu_rng_.normal(), imu_rng_.normal(), imu_rng_.normal());
   m.acc += bias_acc_ + sa * na;
   m.gyro += bias_gyro_ + sg * ng;
-  biases_.push_back(ImuBias{t, bias_acc_, bias_gyro_});
+  if (record_biases_) biases_.push_back(ImuBias{t, bias_acc_, bias_gyro_});
   const double sq_dt = std::sqrt(1.0 / o.rate_hz);
   const Eigen::Vector3d wa(imu_rng_.normal(), imu_rng_.normal(), imu_rng_.normal());
   const Eigen::Vector3d wg(imu_rng_.normal(), imu_rng_.normal(), imu_rng_.normal());

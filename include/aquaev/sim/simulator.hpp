@@ -95,8 +95,11 @@ class Simulator {
   std::optional<StereoEventPacket> next_packet();
   [[nodiscard]] bool done() const { return k_next_ > n_packets_; }
   [[nodiscard]] const SimStats& stats() const { return stats_; }
-  /// True IMU biases of every sample produced so far.
+  /// True IMU biases of every sample produced so far (none after record_imu_biases(false)).
   [[nodiscard]] const std::vector<ImuBias>& imu_biases() const { return biases_; }
+  /// Whether imu_biases() keeps every sample's biases (default on); off for streams of unbounded
+  /// duration (`aquaev bench soak`), whose memory would otherwise grow with it.
+  void record_imu_biases(bool on) { record_biases_ = on; }
   /// The event-camera state (thresholds, references) of a camera.
   [[nodiscard]] const EventCamera& event_camera(int cam) const { return *event_cams_[cam]; }
 
@@ -123,6 +126,7 @@ class Simulator {
   std::int64_t imu_k_ = 0;
   Eigen::Vector3d bias_acc_, bias_gyro_;
   std::vector<ImuBias> biases_;
+  bool record_biases_ = true;
   std::int64_t gt_k_ = 0;
   SimStats stats_;
 };
