@@ -37,6 +37,7 @@ namespace fs = std::filesystem;
 struct CostArgs {
   std::string input, calib, config, out, program, json;
   bool no_imu = false;
+  bool serial = false;
   double duration_s = 0.0;
 };
 
@@ -84,6 +85,7 @@ suite::Job run_job(const CostArgs& a, const std::string& program, const fs::path
   job.argv = {program, "run",   "--input",    a.input,  "--calib",
               a.calib, "--out", dir.string(), "--quiet"};
   if (a.no_imu) job.argv.emplace_back("--no-imu");
+  if (a.serial) job.argv.emplace_back("--serial");
   if (!a.config.empty()) job.argv.insert(job.argv.end(), {"--config", a.config});
   if (a.duration_s > 0)
     job.argv.insert(job.argv.end(), {"--duration", fmt::format("{}", a.duration_s)});
@@ -123,6 +125,7 @@ void bench_cost(const CostArgs& a, bool json_given) {
   r.input = a.input;
   r.program = program;
   r.imu = !a.no_imu;
+  r.serial = a.serial;
   measure_reading(a, r);
   r.one_core.name = "one_core";
   r.two_cores.name = "two_cores";
@@ -171,6 +174,9 @@ void add_bench_cost(CLI::App& bench) {
   cmd->add_option("--config,-c", a->config, "YAML configuration passed to the runs")
       ->check(CLI::ExistingFile);
   cmd->add_flag("--no-imu", a->no_imu, "Stereo events only");
+  cmd->add_flag("--serial", a->serial,
+                "Both runs with `aquaev run --serial`: the same work in every run (threaded CPU "
+                "figures vary by about 20 % with the tau worker's scheduling)");
   cmd->add_option("--duration", a->duration_s, "Process at most this many seconds of data")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--json", a->json,

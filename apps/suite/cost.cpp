@@ -95,6 +95,7 @@ nlohmann::ordered_json CostReport::to_json() const {
   j["input"] = input;
   j["program"] = program;
   j["imu"] = imu;
+  j["serial"] = serial;
   j["data_s"] = data_s;
   for (const CostRun* r : {&one_core, &two_cores}) {
     j["runs"][r->name] = {{"exit_code", r->exit_code},

@@ -41,6 +41,10 @@ struct CostRun {
 struct CostReport {
   std::string input, program;
   bool imu = true;
+  /// The runs used `aquaev run --serial` (tau search inline: the same work in every run; the
+  /// threaded tau worker's rounds depend on scheduling, so threaded CPU figures vary by about
+  /// 20 % between identical runs).
+  bool serial = false;
   double data_s = 0.0;  ///< data duration of the runs (summary.json duration_s)
   /// Reading the input once, in the bench's own process, without the pipeline: CPU and wall [s].
   double read_cpu_s = 0.0, read_wall_s = 0.0;
