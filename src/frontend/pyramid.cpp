@@ -19,12 +19,20 @@ Pyramid build_pyramid(const cv::Mat& image, const PyramidSpec& spec) {
   return pyr;
 }
 
+namespace {
+
+/// The 90th percentile (nearest rank below) of a non-empty list.
+double p90(std::vector<double>& v) {
+  const auto k = static_cast<std::ptrdiff_t>((v.size() * 9) / 10);
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[static_cast<std::size_t>(k)];
+}
+
+}  // namespace
+
 void MotionBound::update(std::vector<double> displacements_px) {
   if (displacements_px.empty()) return;
-  const auto k = static_cast<std::ptrdiff_t>((displacements_px.size() * 9) / 10);
-  std::nth_element(displacements_px.begin(), displacements_px.begin() + k, displacements_px.end());
-  const double p90 = displacements_px[static_cast<std::size_t>(k)];
-  bound_px_ = std::max(p90, bound_px_ * 0.5);
+  bound_px_ = std::max(p90(displacements_px), bound_px_ * 0.5);
 }
 
 double capture_px(const KltOptions& o, int levels) {
@@ -89,11 +97,7 @@ int klt_forward_backward(const Pyramid& a, const Pyramid& b, const std::vector<c
     moved.push_back(std::sqrt(static_cast<double>(d.dot(d))));
   }
   bool redo_all = false;
-  if (!moved.empty()) {
-    const auto k = static_cast<std::ptrdiff_t>((moved.size() * 9) / 10);
-    std::nth_element(moved.begin(), moved.begin() + k, moved.end());
-    redo_all = moved[static_cast<std::size_t>(k)] > capture_px(o, levels) / o.level_margin;
-  }
+  if (!moved.empty()) redo_all = p90(moved) > capture_px(o, levels) / o.level_margin;
   std::vector<std::size_t> idx;
   for (std::size_t i = 0; i < p0.size(); ++i) {
     if (redo_all || ok[i] == 0) idx.push_back(i);
