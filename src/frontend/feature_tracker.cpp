@@ -21,15 +21,17 @@ void FeatureTracker::reset() {
   tracks_.clear();
   prev_pyramid_.clear();
   history_.clear();
+  recent_.clear();
   motion_.reset();
 }
 
-TrackerStats FeatureTracker::process(const cv::Mat& image, const Pyramid& pyramid) {
+TrackerStats FeatureTracker::process(const cv::Mat& image, const Pyramid& pyramid,
+                                     bool resume_after_hold) {
   TrackerStats stats;
   stats.previous = static_cast<int>(tracks_.size());
   ++frame_;
   detail::Stopwatch sw;
-  track_temporal(pyramid, stats);
+  track_temporal(pyramid, stats, resume_after_hold);
   stats.klt_ms = sw.lap();
   thin_and_detect(image, stats);
   stats.detect_ms = sw.lap();
@@ -38,10 +40,85 @@ TrackerStats FeatureTracker::process(const cv::Mat& image, const Pyramid& pyrami
     history_.resize(static_cast<std::size_t>(opt_.reference_span));
     history_[static_cast<std::size_t>(frame_ % opt_.reference_span)] = pyramid;
   }
+  remember_frame(image, pyramid);
   return stats;
 }
 
-void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats) {
+void FeatureTracker::remember_frame(const cv::Mat& image, const Pyramid& pyramid) {
+  if (opt_.resume_span <= 0) return;
+  recent_.resize(static_cast<std::size_t>(opt_.resume_span));
+  RecentFrame& r = recent_[static_cast<std::size_t>(frame_ % opt_.resume_span)];
+  r.pyramid = pyramid;
+  int active = 0;
+  const auto thr = static_cast<int>(std::floor(opt_.support_threshold));
+  for (int y = 0; y < image.rows; ++y) {
+    const unsigned char* row = image.ptr<unsigned char>(y);
+    for (int x = 0; x < image.cols; ++x) active += row[x] > thr ? 1 : 0;
+  }
+  r.active = active;
+  r.uv.clear();
+  for (const Track& t : tracks_) r.uv.emplace_back(t.id, t.uv);
+  std::sort(r.uv.begin(), r.uv.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+}
+
+bool FeatureTracker::resume_klt(const Pyramid& pyramid, std::vector<cv::Point2f>& p1,
+                                std::vector<unsigned char>& converged,
+                                std::vector<unsigned char>& ok, TrackerStats& stats) {
+  // Each track is searched from the richest kept frame that saw it (ties: the newer one, whose
+  // positions are closer to the held ones), started at its held position; one KLT per frame.
+  const std::size_t n = tracks_.size();
+  std::vector<int> from(n, 0);  // frames back from the last tracked one
+  std::vector<cv::Point2f> start(n);
+  const int span = std::min<int>(opt_.resume_span, static_cast<int>(frame_));
+  const auto slot = [&](int back) -> const RecentFrame& {
+    return recent_[static_cast<std::size_t>((frame_ - 1 - back) % opt_.resume_span)];
+  };
+  for (std::size_t i = 0; i < n; ++i) {
+    int best_active = -1;
+    start[i] = tracks_[i].uv;
+    for (int k = 0; k < span; ++k) {
+      const RecentFrame& r = slot(k);
+      if (r.active <= best_active || r.pyramid.empty()) continue;
+      const auto it = std::lower_bound(r.uv.begin(), r.uv.end(), tracks_[i].id,
+                                       [](const std::pair<std::uint64_t, cv::Point2f>& e,
+                                          std::uint64_t id) { return e.first < id; });
+      if (it == r.uv.end() || it->first != tracks_[i].id) continue;
+      best_active = r.active;
+      from[i] = k;
+      start[i] = it->second;
+    }
+  }
+  if (std::all_of(from.begin(), from.end(), [](int k) { return k == 0; })) return false;
+  p1.assign(n, cv::Point2f());
+  converged.assign(n, 0);
+  ok.assign(n, 0);
+  for (int k = 0; k < span; ++k) {
+    std::vector<std::size_t> idx;
+    std::vector<cv::Point2f> q0, q1, back_pts;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (from[i] != k) continue;
+      idx.push_back(i);
+      q0.push_back(start[i]);
+      q1.push_back(tracks_[i].uv);
+    }
+    if (idx.empty()) continue;
+    std::vector<unsigned char> c, o;
+    const Pyramid& src = k == 0 ? prev_pyramid_ : slot(k).pyramid;
+    klt_forward_backward(src, pyramid, q0, q1, {}, back_pts, c, o, opt_.klt, opt_.klt.max_level,
+                         opt_.eps_fb_px);
+    for (std::size_t j = 0; j < idx.size(); ++j) {
+      p1[idx[j]] = q1[j];
+      converged[idx[j]] = c[j];
+      ok[idx[j]] = o[j];
+    }
+    if (k > 0) stats.resumed += static_cast<int>(idx.size());
+    stats.resume_frames_back = std::max(stats.resume_frames_back, k);
+  }
+  return true;
+}
+
+void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats, bool resume) {
   if (tracks_.empty() || prev_pyramid_.empty()) {
     tracks_.clear();
     return;
@@ -53,10 +130,16 @@ void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats)
   // it does not start where it should end.
   p1 = p0;
   std::vector<unsigned char> converged, ok;
-  stats.klt_levels = motion_.levels(opt_.klt);
-  stats.klt_retried = klt_forward_backward(prev_pyramid_, pyramid, p0, p1, {}, p0_back, converged,
-                                           ok, opt_.klt, stats.klt_levels, opt_.eps_fb_px);
-  if (opt_.reference_span > 1) refine_against_references(pyramid, p1, ok, stats);
+  const bool resumed =
+      resume && opt_.resume_span > 0 && resume_klt(pyramid, p1, converged, ok, stats);
+  if (resumed) {
+    stats.klt_levels = opt_.klt.max_level;
+  } else {
+    stats.klt_levels = motion_.levels(opt_.klt);
+    stats.klt_retried = klt_forward_backward(prev_pyramid_, pyramid, p0, p1, {}, p0_back, converged,
+                                             ok, opt_.klt, stats.klt_levels, opt_.eps_fb_px);
+    if (opt_.reference_span > 1) refine_against_references(pyramid, p1, ok, stats);
+  }
 
   std::vector<Track> kept;
   std::vector<Eigen::Vector2d> prev_xn;
@@ -80,7 +163,7 @@ void FeatureTracker::track_temporal(const Pyramid& pyramid, TrackerStats& stats)
     prev_uv.push_back(tracks_[i].uv);
     t.uv = p1[i];
     ++t.age;
-    if (opt_.reference_span > 1 && frame_ - t.ref_frame >= opt_.reference_span) {
+    if (opt_.reference_span > 1 && (resumed || frame_ - t.ref_frame >= opt_.reference_span)) {
       t.ref_frame = frame_;
       t.ref_uv = t.uv;
     }

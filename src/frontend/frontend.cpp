@@ -48,7 +48,8 @@ const cv::Mat& Frontend::smoothed(const cv::Mat& image, cv::Mat& scratch) const 
   return scratch;
 }
 
-FrameTracks Frontend::process(TimeNs t_ns, const cv::Mat& ts_left, const cv::Mat& ts_right) {
+FrameTracks Frontend::process(TimeNs t_ns, const cv::Mat& ts_left, const cv::Mat& ts_right,
+                              bool resume_after_hold) {
   detail::Stopwatch total;
   detail::Stopwatch sw;
   stats_ = FrontendStats{};
@@ -59,7 +60,7 @@ FrameTracks Frontend::process(TimeNs t_ns, const cv::Mat& ts_left, const cv::Mat
   const cv::Mat& img_left = smoothed(ts_left, smooth_left_);
   const Pyramid left = build_pyramid(img_left, spec_);
   stats_.pyramid_ms = sw.lap();
-  stats_.tracker = tracker_.process(img_left, left);
+  stats_.tracker = tracker_.process(img_left, left, resume_after_hold);
   const std::vector<Track>& tracks = tracker_.tracks();
 
   std::vector<StereoMatch> matches;

@@ -44,6 +44,10 @@ struct TrackerStats {
   double median_flow_px = 0;  ///< median frame-to-frame motion of the tracked features [px]
   int klt_levels = 0;         ///< pyramid levels of the frame-to-frame KLT (adaptive_levels)
   int klt_retried = 0;        ///< points tracked again with klt.max_level after failing
+  /// Resuming after a hold: tracks searched from an earlier, richer frame, and how many frames
+  /// before the last tracked one that frame was (0: the last one was the richest).
+  int resumed = 0;
+  int resume_frames_back = 0;
   double klt_ms = 0, ransac_ms = 0, detect_ms = 0;
 };
 
@@ -56,7 +60,10 @@ class FeatureTracker {
   /// Tracks the previous frame's features into `image` (whose pyramid is `pyramid`, built with a
   /// spec covering options.klt), drops outliers, thins by age (oldest kept first) and tops up
   /// with new detections. The pyramid is kept (shallow copy) as the next frame's reference.
-  TrackerStats process(const cv::Mat& image, const Pyramid& pyramid);
+  /// `resume_after_hold`: the tracks were held unchanged while the image stood still; they are
+  /// searched from the richest recent frame (TrackerOptions::resume_span).
+  TrackerStats process(const cv::Mat& image, const Pyramid& pyramid,
+                       bool resume_after_hold = false);
 
   /// Features of the last processed frame.
   [[nodiscard]] const std::vector<Track>& tracks() const { return tracks_; }
@@ -64,7 +71,21 @@ class FeatureTracker {
   void reset();
 
  private:
-  void track_temporal(const Pyramid& pyramid, TrackerStats& stats);
+  /// A tracked frame kept for resuming after a hold.
+  struct RecentFrame {
+    Pyramid pyramid;
+    int active = -1;  ///< pixels above support_threshold; < 0: empty slot
+    std::vector<std::pair<std::uint64_t, cv::Point2f>> uv;  ///< track positions, by id
+  };
+
+  void track_temporal(const Pyramid& pyramid, TrackerStats& stats, bool resume);
+  /// Resume KLT: tracks found in the richest recent frame are searched from there (started at
+  /// their held positions), the others from the last frame. False when the last frame is the
+  /// richest (the ordinary KLT runs).
+  bool resume_klt(const Pyramid& pyramid, std::vector<cv::Point2f>& p1,
+                  std::vector<unsigned char>& converged, std::vector<unsigned char>& ok,
+                  TrackerStats& stats);
+  void remember_frame(const cv::Mat& image, const Pyramid& pyramid);
   void refine_against_references(const Pyramid& pyramid, std::vector<cv::Point2f>& p1,
                                  const std::vector<unsigned char>& ok, TrackerStats& stats);
   void reject_ransac(std::vector<Eigen::Vector2d>& prev_xn, TrackerStats& stats);
@@ -75,9 +96,10 @@ class FeatureTracker {
   TrackerOptions opt_;
   std::shared_ptr<const CameraModel> camera_;
   Pyramid prev_pyramid_;
-  MotionBound motion_;            ///< recent frame-to-frame motion: the KLT's levels
-  std::vector<Pyramid> history_;  ///< pyramids of the last reference_span frames (ring)
-  std::int64_t frame_ = -1;       ///< number of the frame being processed
+  MotionBound motion_;               ///< recent frame-to-frame motion: the KLT's levels
+  std::vector<Pyramid> history_;     ///< pyramids of the last reference_span frames (ring)
+  std::vector<RecentFrame> recent_;  ///< the last resume_span frames (ring, by frame_)
+  std::int64_t frame_ = -1;          ///< number of the frame being processed
   std::vector<Track> tracks_;
   std::uint64_t next_id_ = 0;
   double flow_px_ = 0.0;  ///< accumulated median flow of the tracks since the start [px]

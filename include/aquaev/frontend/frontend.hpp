@@ -32,7 +32,10 @@ class Frontend {
 
   /// Processes the left/right 8-bit time surfaces (CV_8UC1, the cameras' size) at t_ns. An empty
   /// ts_right gives a monocular frame. Throws InputError on a wrong image type or size.
-  FrameTracks process(TimeNs t_ns, const cv::Mat& ts_left, const cv::Mat& ts_right);
+  /// `resume_after_hold`: the previous frames repeated the last tracks while the image stood
+  /// still (FeatureTracker::process).
+  FrameTracks process(TimeNs t_ns, const cv::Mat& ts_left, const cv::Mat& ts_right,
+                      bool resume_after_hold = false);
 
   /// Stats of the last process() call.
   [[nodiscard]] const FrontendStats& stats() const { return stats_; }

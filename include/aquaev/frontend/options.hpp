@@ -72,6 +72,14 @@ struct TrackerOptions {
   /// outlive real motion). 0 disables (the default, see above); 4 was the value tried.
   double static_motion_px = 0.0;
   double static_radius_px = 0.5;
+  /// Resuming after a hold (the pipeline repeated the last tracks while the image stood still,
+  /// docs/pipeline.md): the tracks are found again from the one of the last `resume_span`
+  /// tracked frames whose surface had the most active pixels (above support_threshold), not
+  /// from the last tracked one. A stop fades the time surface while the vehicle slows down, so
+  /// the last tracked image before a hold is nearly empty, and a KLT from it to the fresh
+  /// surface after the stop loses almost every track (docs/frontend.md, "Resuming after a
+  /// hold"). 0 disables (from the last tracked frame, as before).
+  int resume_span = 24;
   KltOptions klt;
 
   template <class V>
@@ -92,6 +100,7 @@ struct TrackerOptions {
     v("support_threshold", support_threshold, params::in(0.0, 254.0));
     v("static_motion_px", static_motion_px, params::non_negative());
     v("static_radius_px", static_radius_px, params::positive());
+    v("resume_span", resume_span, params::in(0, 120));
     v.section("klt", klt);
   }
   friend bool operator==(const TrackerOptions&, const TrackerOptions&) = default;

@@ -1,10 +1,12 @@
 #include <algorithm>
+#include <cstdio>
 #include <map>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "aquaev/core/time.hpp"
+#include "aquaev/frontend/frontend.hpp"
 #include "aquaev/frontend/synthetic_scene.hpp"
 
 namespace aquaev::frontend {
@@ -125,6 +127,63 @@ TEST(FrontendTracker, BorderIsMasked) {
       EXPECT_TRUE(scene.rig().left->in_image(f.uv_left, 20.0)) << f.uv_left.transpose();
     }
   }
+}
+
+/// A stop: frames 0-3 rich, frames 4-7 fading (a time surface without new events decays
+/// uniformly: grey levels times `fade` per frame, as a slowing camera's surface does), then a
+/// hold (no frames), then frame 11 rich again. Returns how many features of frame 7 are found
+/// in frame 11 and their median error against the ground truth.
+struct ResumeResult {
+  int survivors = 0;
+  double median_err_px = 1e9;
+  int resumed = 0;
+};
+
+ResumeResult resume_after_fade(bool resume, int resume_span, double fade) {
+  const auto s = synthetic::builtin_scenarios().at(2);
+  const Scene scene(s.scene);
+  const auto seq = synthetic::render_sequence(scene, s.rate_hz, 12);
+  FrontendOptions o;
+  o.stereo_enabled = false;
+  o.tracker.resume_span = resume_span;
+  Frontend fe(o, scene.rig());
+  for (int k = 0; k < 4; ++k) fe.process(from_seconds(seq.t[k]), seq.left[k], cv::Mat());
+  FrameTracks before;
+  double scale = 1.0;
+  for (int k = 4; k < 8; ++k) {
+    scale *= fade;
+    cv::Mat faded;
+    seq.left[k].convertTo(faded, CV_8U, scale);
+    before = fe.process(from_seconds(seq.t[k]), faded, cv::Mat());
+  }
+  const FrameTracks after = fe.process(from_seconds(seq.t[11]), seq.left[11], cv::Mat(), resume);
+  std::map<std::uint64_t, Eigen::Vector2d> held;
+  for (const auto& f : before.features) held[f.id] = f.uv_left;
+  std::vector<double> err;
+  for (const auto& f : after.features) {
+    const auto it = held.find(f.id);
+    if (it == held.end()) continue;
+    const auto gt = scene.flow_left(seq.t[7], it->second, seq.t[11]);
+    if (gt) err.push_back((*gt - f.uv_left).norm());
+  }
+  return {static_cast<int>(err.size()), median(err), fe.stats().tracker.resumed};
+}
+
+TEST(FrontendTracker, ResumesAfterAHoldFromTheRichestRecentFrame) {
+  const ResumeResult with = resume_after_fade(true, 24, 0.6);
+  const ResumeResult without = resume_after_fade(true, 0, 0.6);
+  const ResumeResult not_held = resume_after_fade(false, 24, 0.6);
+  std::printf(
+      "after a faded frame and a hold: %d tracks found again from the richer frame "
+      "(%d searched there, median error %.2f px), %d from the faded one (%.2f px), "
+      "%d without the resume flag\n",
+      with.survivors, with.resumed, with.median_err_px, without.survivors, without.median_err_px,
+      not_held.survivors);
+  EXPECT_GT(with.resumed, 0);
+  EXPECT_EQ(without.resumed, 0);
+  EXPECT_EQ(not_held.resumed, 0);
+  EXPECT_GE(with.survivors, without.survivors + 20);
+  EXPECT_LT(with.median_err_px, 1.0);
 }
 
 }  // namespace
