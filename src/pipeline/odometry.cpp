@@ -73,12 +73,26 @@ FrameOutput Odometry::process(const StereoEventPacket& packet) {
   measure_image_speed(packet.t_ref_ns);
   out.speed_ms = elapsed_ms(t_speed);
   const bool tau_ready = choose_tau(packet.t_ref_ns, out);
-  if (tau_ready && holding_still()) {
+  const bool hold = tau_ready && holding_still();
+  if (hold) {
+    // The still decisions use the events since the hold began until a tracked frame after it
+    // gives a tracks' speed again (the first one's flow spans the hold).
+    if (hold_since_ns_ < 0) {
+      hold_since_ns_ = packet.t_ref_ns;
+      const double still = config_.pipeline.still_speed_px_s;
+      hold_measured_ = (track_speed_px_s_ >= 0.0 && track_speed_px_s_ < still) ||
+                       (image_speed_px_s_ >= 0.0 && image_speed_px_s_ < still);
+    }
+    track_speed_px_s_ = -1.0;
+    last_track_ns_ = -1;
     // Nothing moves: the last tracks, unchanged, at this time. The surfaces keep integrating
-    // every event; tracking resumes from the last tracked image once the image moves again.
+    // every event; once the image moves again the tracks are searched from the richest recent
+    // tracked image (TrackerOptions::resume_span), the last one having faded with the stop.
     out.still = true;
+    resume_pending_ = true;
     tracks_.t_ns = packet.t_ref_ns;
     tracks_.held = true;
+    tracks_.still_measured = hold_measured_;
     out.features = static_cast<int>(tracks_.features.size());
     out.stereo_matches = tracks_.stereo_count();
     estimate(out);
@@ -101,6 +115,13 @@ bool Odometry::holding_still() const {
   // surface loses every feature. Before the first measurement (the surface has less than
   // image_speed_window_ms of history) it says nothing.
   if (!o.hold_when_still || !last_frame_tracking_ || tracks_.features.empty()) return false;
+  if (o.still_from_tracks) {
+    // In a hold (and on the first tracked frame after it) the events since it began decide;
+    // otherwise slow tracks start a hold, and so does the rule below.
+    if (track_speed_px_s_ < 0.0 && hold_since_ns_ >= 0)
+      return hold_speed_px_s_ < o.still_speed_px_s;
+    if (track_speed_px_s_ >= 0.0 && track_speed_px_s_ < o.still_speed_px_s) return true;
+  }
   if (image_speed_px_s_ < 0.0 && !speed_measured_) return false;
   return image_speed_px_s_ < o.still_speed_px_s;
 }
@@ -113,6 +134,18 @@ void Odometry::measure_image_speed(TimeNs t_ref_ns) {
                                        o.image_speed_min_samples);
   image_speed_px_s_ = v ? v->median_px_s : -1.0;
   speed_measured_ = speed_measured_ || v.has_value();
+  hold_speed_px_s_ = -1.0;
+  if (hold_since_ns_ >= 0 && o.still_from_tracks) {
+    // During a hold only the events since it began count (the whole window lags a stop).
+    const double since_ms = to_seconds(t_ref_ns - hold_since_ns_) * 1e3;
+    if (since_ms >= o.image_speed_window_ms) {
+      hold_speed_px_s_ = image_speed_px_s_;
+    } else if (since_ms > 0.0) {
+      const auto h =
+          ts_left_.normal_speed(t_ref_ns, since_ms, o.image_speed_step, o.image_speed_min_samples);
+      hold_speed_px_s_ = h ? h->median_px_s : -1.0;
+    }
+  }
 }
 
 void Odometry::integrate_events(const StereoEventPacket& packet, FrameOutput& out) {
@@ -172,10 +205,20 @@ void Odometry::render_time_surfaces(TimeNs t_ref_ns, double tau_ms, FrameOutput&
 
 void Odometry::track(TimeNs t_ref_ns, FrameOutput& out) {
   const auto start = std::chrono::steady_clock::now();
-  tracks_ = frontend_.process(t_ref_ns, ts_img_left_, rig_.right ? ts_img_right_ : cv::Mat());
+  tracks_ = frontend_.process(t_ref_ns, ts_img_left_, rig_.right ? ts_img_right_ : cv::Mat(),
+                              resume_pending_);
+  resume_pending_ = false;
   out.features = static_cast<int>(tracks_.features.size());
   out.stereo_matches = tracks_.stereo_count();
   out.prior_ms = frontend_.stats().stereo.prior_ms;
+  // The tracks' own speed (PipelineOptions::still_from_tracks); 8: the RANSAC's minimum.
+  const auto& ts = frontend_.stats().tracker;
+  track_speed_px_s_ = -1.0;
+  if (last_track_ns_ >= 0 && t_ref_ns > last_track_ns_ && ts.tracked >= 8) {
+    track_speed_px_s_ = ts.median_flow_px / to_seconds(t_ref_ns - last_track_ns_);
+    hold_since_ns_ = -1;
+  }
+  last_track_ns_ = t_ref_ns;
   out.epipolar_offset_px = frontend_.stats().stereo.epipolar_offset_px;
   out.frontend_ms = elapsed_ms(start);
 }

@@ -30,6 +30,10 @@ struct FrameTracks {
   /// hold_when_still), not a new measurement: for the back end's blind-stretch check the time
   /// since the last measured frame counts.
   bool held = false;
+  /// With `held`: the hold began on a measured image speed below the still threshold (the
+  /// tracks' flow or the surface's normal speed), a stop; false: on an unknown speed (a surface
+  /// too faint to measure, which may also be motion).
+  bool still_measured = false;
   /// Median normal speed of the moving edges of the left image [px/s], measured from the event
   /// stamps independently of the tracks; < 0 = nothing measurable moves (or not measured).
   double image_speed_px_s = -1.0;

@@ -115,7 +115,14 @@ class Odometry {
   TimeNs t_first_ns_ = -1;
   int events_since_frame_ = 0;
   bool last_frame_tracking_ = false;  ///< the last frame left the back end tracking
+  bool resume_pending_ = false;       ///< frames were held since the last tracked one
   bool speed_measured_ = false;       ///< the image speed has been known at least once
+  /// First packet of the last hold, until a tracked frame after it gives a tracks' speed.
+  TimeNs hold_since_ns_ = -1;
+  bool hold_measured_ = false;      ///< the last hold began on a measured low speed (a stop)
+  double hold_speed_px_s_ = -1.0;   ///< normal speed over the events since the hold began
+  double track_speed_px_s_ = -1.0;  ///< tracks' median flow at the last tracked frame [px/s]
+  TimeNs last_track_ns_ = -1;       ///< time of the last tracked frame
 };
 
 /// The configuration as the pipeline will use it: in serial mode the tau worker runs inline and

@@ -38,6 +38,13 @@ struct PipelineOptions {
   /// and a long stop ends in a re-initialisation (the behaviour before).
   bool hold_when_still = true;
   double still_speed_px_s = 4.0;
+  /// A hold also starts when the tracks' median frame-to-frame flow is below still_speed_px_s
+  /// (with at least 8 tracks). The surface's normal speed averages over image_speed_window_ms
+  /// and lags a stop by about that much, while the slowing surface fades and the tracks on it
+  /// are lost (docs/pipeline.md, "Holding still"). A hold ends on the normal speed measured over
+  /// the events since the hold began only (at most image_speed_window_ms), so the lag cannot end
+  /// it either. false: holds start and end on the normal speed over the whole window.
+  bool still_from_tracks = true;
   /// Landmarks that left the estimator's window are kept for the map (map.ply) up to this many;
   /// beyond it the oldest are dropped and counted (summary.json map_points_dropped). `aquaev run`
   /// streams them to disk as they come, so this bounds only what a caller leaves undrained
@@ -56,6 +63,7 @@ struct PipelineOptions {
     v("image_speed_min_samples", image_speed_min_samples, params::at_least(1));
     v("hold_when_still", hold_when_still);
     v("still_speed_px_s", still_speed_px_s, params::non_negative());
+    v("still_from_tracks", still_from_tracks);
     v("map_archive_max_points", map_archive_max_points, params::non_negative());
   }
   friend bool operator==(const PipelineOptions&, const PipelineOptions&) = default;
