@@ -36,6 +36,7 @@ frontend:
     support_threshold: 10.0
     static_motion_px: 0.0
     static_radius_px: 0.5
+    resume_span: 24
     klt:
       win_size: 11
       max_level: 2
@@ -194,6 +195,10 @@ backend:
   covariance:
     enabled: true
     local_step: composed
+  zupt:
+    enabled: true
+    sigma_mps: 0.02
+    max_rate_deg_s: 3.0
 pipeline:
   serial: false
   min_events_per_frame: 200
@@ -205,6 +210,7 @@ pipeline:
   image_speed_min_samples: 50
   hold_when_still: true
   still_speed_px_s: 4.0
+  still_from_tracks: true
   map_archive_max_points: 50000
 calibration:
   orthonormality: 1e-05

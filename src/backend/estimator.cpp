@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <set>
 
 #include <fmt/format.h>
@@ -92,6 +93,7 @@ FrameResult Estimator::add_frame(const FrameTracks& frame,
   res.features = static_cast<int>(frame.features.size());
   res.stereo = frame.stereo_count();
   newest_held_ = frame.held;
+  newest_still_measured_ = frame.held && frame.still_measured;
   newest_image_speed_px_s_ = frame.image_speed_px_s;
   ++stats_.frames;
   if (opt_.use_imu) append_imu(imu_since_last_frame);
@@ -116,6 +118,8 @@ FrameResult Estimator::add_frame(const FrameTracks& frame,
   }
 
   Frame& cur = push_frame(std::move(f));
+  cur.stationary = at_standstill(cur);
+  res.stationary = cur.stationary;
   cur.keyframe = decide_keyframe(cur);
   if (!imu_active_) refine_with_pnp(cur);
   res.new_depths = seed_depths();
@@ -136,9 +140,24 @@ FrameResult Estimator::add_frame(const FrameTracks& frame,
   return finish_frame(cur, res);
 }
 
+bool Estimator::at_standstill(const Frame& cur) const {
+  const auto& z = opt_.zupt;
+  if (!z.enabled || !imu_active_ || !newest_held_ || !newest_still_measured_ || !cur.pre ||
+      window_.size() < 2)
+    return false;
+  return newest_rate_deg_s_ <= z.max_rate_deg_s;
+}
+
 Estimator::Frame& Estimator::push_frame(std::unique_ptr<Frame> f) {
   Frame* prev = window_.back().get();
   std::unique_ptr<Preintegration> step = opt_.use_imu ? integrate_to(f->t_ns, prev) : nullptr;
+  // The mean bias-corrected angular rate of this frame's own interval (before any merge) for
+  // the standstill test.
+  newest_rate_deg_s_ = std::numeric_limits<double>::infinity();
+  if (step && step->dt() > 0.0) {
+    const Eigen::Matrix3d dR = step->corrected_dR(prev->bg());
+    newest_rate_deg_s_ = Eigen::AngleAxisd(dR).angle() / step->dt() * 180.0 / M_PI;
+  }
   f->pre = std::move(step);
   predict(*f);
   predicted_ = {f->t_ns, f->T_w_b(), f->v(), f->ba(), f->bg()};

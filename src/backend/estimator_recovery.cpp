@@ -162,6 +162,10 @@ void Estimator::coast(Frame& cur, FrameResult& res, const std::string& reason) {
   if (coast_since_ns_ < 0) coast_since_ns_ = last_good_.t_ns;
   cur.set_T_w_b(predicted_.T_w_b);
   cur.v() = predicted_.v;
+  if (cur.stationary && window_.size() >= 2) {  // a stop: where it stood, at rest
+    cur.set_T_w_b(window_[window_.size() - 2]->T_w_b());
+    cur.v().setZero();
+  }
   cur.ba() = predicted_.ba;
   cur.bg() = predicted_.bg;
   cur.keyframe = false;  // a predicted pose anchors nothing

@@ -161,6 +161,15 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
       problem.AddResidualBlock(owned.back().get(), nullptr, i.pose, i.sb, j.pose, j.sb);
     }
   }
+  if (imu_active_) {  // zero-velocity priors at standstills (ZuptOptions)
+    for (auto& f : window_) {
+      if (!f->stationary || (motion_only && f.get() != &newest_frame && f.get() != free_sb))
+        continue;
+      owned.push_back(
+          std::make_unique<VelocityPriorFactor>(Eigen::Vector3d::Zero(), opt_.zupt.sigma_mps));
+      problem.AddResidualBlock(owned.back().get(), nullptr, f->sb);
+    }
+  }
   // Landmarks: usable ones, most observed first, capped.
   std::vector<Landmark*> lms;
   for (auto& [id, l] : landmarks_) {

@@ -24,6 +24,7 @@ struct Estimator::Frame {
   double sb[kSpeedBiasSize] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   std::unique_ptr<Preintegration> pre;  ///< from the previous window frame to this one
   bool keyframe = false;
+  bool stationary = false;  ///< a held frame judged a stop: zero-velocity prior (ZuptOptions)
   std::map<std::uint64_t, FeatureObservation> obs;
 
   [[nodiscard]] Eigen::Isometry3d T_w_b() const {

@@ -59,7 +59,8 @@ struct FrameResult {
   double solve_ms = 0.0;
   int solver_iterations = 0;
   double reproj_rms_px = 0.0;
-  bool escalated = false;  ///< the local step was redone as a full window solve
+  bool escalated = false;   ///< the local step was redone as a full window solve
+  bool stationary = false;  ///< a standstill: zero-velocity prior on this frame (ZuptOptions)
   /// A visual failure was bridged by the IMU: the pose is the IMU prediction (state tracking).
   bool coasting = false;
   int reinitialisations = 0;  ///< total so far
@@ -225,6 +226,8 @@ class Estimator {
   [[nodiscard]] bool pose_reportable() const;
 
   Frame& push_frame(std::unique_ptr<Frame> f);
+  /// Whether the newest (held) frame is a stop for the zero-velocity prior (ZuptOptions).
+  [[nodiscard]] bool at_standstill(const Frame& cur) const;
   FrameResult finish_frame(Frame& cur, FrameResult& res);
   void remember_good(const Frame& f);
   /// The first frame's state: levelled at the start, else the restart state carried to t_ns (IMU
@@ -256,7 +259,9 @@ class Estimator {
   std::vector<ImuSample> imu_;  ///< samples from just before the newest frame on
   Restart restart_;
   bool ever_aligned_ = false;
-  TimeNs prev_frame_ns_ = 0;  ///< time of the last measured frame (blind-stretch check)
+  TimeNs prev_frame_ns_ = 0;            ///< time of the last measured frame (blind-stretch check)
+  bool newest_still_measured_ = false;  ///< and the hold began on a measured stop
+  double newest_rate_deg_s_ = 0.0;      ///< mean bias-corrected angular rate of the newest interval
   bool newest_held_ = false;  ///< the newest frame repeats held tracks (FrameTracks::held)
   double newest_image_speed_px_s_ = -1.0;  ///< FrameTracks::image_speed_px_s of the newest frame
   State last_good_;                        ///< the last frame whose pose went out

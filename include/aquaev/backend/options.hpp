@@ -287,6 +287,32 @@ struct CovarianceOptions {
   friend bool operator==(const CovarianceOptions&, const CovarianceOptions&) = default;
 };
 
+/// Zero-velocity update at a standstill (docs/backend.md, "Standstill"). With the IMU, a frame
+/// whose tracks the pipeline held because the image was measured still (FrameTracks::held and
+/// still_measured: not a hold on an unknown speed, which a surface too faint to measure at
+/// cruise also gives) gets a prior v = 0 on its velocity, when the bias-corrected angular rate
+/// over the interval is below max_rate_deg_s. The prior keeps the pose from drifting on the IMU
+/// through the stop (the estimated velocity there is often off by more than 0.1 m/s) and makes
+/// the accelerometer bias observable; a frame that coasts through a stop keeps the previous
+/// pose and v = 0.
+struct ZuptOptions {
+  bool enabled = true;
+  /// Velocity noise of the prior [m/s]: about the speed the image-still threshold allows
+  /// (pipeline.still_speed_px_s 4 px/s at 1-2 m and f = 300 px: 0.013-0.027 m/s).
+  double sigma_mps = 0.02;
+  /// The interval's mean angular rate (bias-corrected pre-integration) must be below this
+  /// [deg/s] (a rotation moves the image, so a held frame that rotates is not a stop).
+  double max_rate_deg_s = 3.0;
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled);
+    v("sigma_mps", sigma_mps, params::positive());
+    v("max_rate_deg_s", max_rate_deg_s, params::positive());
+  }
+  friend bool operator==(const ZuptOptions&, const ZuptOptions&) = default;
+};
+
 /// Everything the back end reads (configuration section `backend`).
 struct BackendOptions {
   bool use_imu = true;  ///< false: stereo events only (constant-velocity/PnP prediction)
@@ -297,6 +323,7 @@ struct BackendOptions {
   InitOptions init;
   FailureOptions failure;
   CovarianceOptions covariance;
+  ZuptOptions zupt;
 
   template <class V>
   void visit(V& v) {
@@ -308,6 +335,7 @@ struct BackendOptions {
     v.section("init", init);
     v.section("failure", failure);
     v.section("covariance", covariance);
+    v.section("zupt", zupt);
   }
   friend bool operator==(const BackendOptions&, const BackendOptions&) = default;
 };

@@ -120,8 +120,8 @@ inline Trajectory floor_trajectory() {
   return tr;
 }
 
-inline SimData simulate(const StereoRig& rig, const SimOptions& o) {
-  const Trajectory tr = floor_trajectory();
+inline SimData simulate(const StereoRig& rig, const SimOptions& o,
+                        const Trajectory& tr = floor_trajectory()) {
   std::mt19937 rng(o.seed);
   std::uniform_real_distribution<double> u(-2.6, 2.6), u01(0.0, 1.0);
   std::normal_distribution<double> n(0.0, o.pixel_noise);

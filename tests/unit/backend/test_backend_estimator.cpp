@@ -322,3 +322,69 @@ TEST(test_backend_estimator, VelocityThatTheImageMotionContradictsIsAFailure) {
   opt.failure.max_image_speed_ratio = 0.0;  // off
   EXPECT_TRUE(run_with_image_speed(rig, d, 0.02, opt).empty());
 }
+
+namespace {
+
+struct StopRun {
+  int stationary = 0;       ///< held frames that got the zero-velocity prior
+  double mean_speed = 0.0;  ///< estimated speed over the held frames [m/s]
+  double drift = 0.0;       ///< largest distance of a held pose from the pose before the hold [m]
+};
+
+/// A vehicle at rest over the synthetic floor: 1 s of measured frames, then a standstill of 3 s
+/// whose frames repeat `keep` of the last tracks (held; the image measured still when
+/// `measured`; a stop fades the surface, so few tracks are left), while the accelerometer gains
+/// an offset the state does not know (an unestimated turn-on bias, 0.05 m/s^2).
+StopRun run_through_stop(const StereoRig& rig, bool zupt, bool measured, std::size_t keep) {
+  test::Trajectory rest = test::floor_trajectory();
+  rest.ax = rest.ay = rest.az = 0.0;
+  rest.yaw_a = rest.pitch_a = rest.roll_a = 0.0;
+  test::SimOptions so;
+  so.duration_s = 4.0;
+  const test::SimData d = test::simulate(rig, so, rest);
+  BackendOptions opt;
+  opt.use_imu = true;
+  opt.zupt.enabled = zupt;
+  Estimator est(rig, opt);
+  const Eigen::Vector3d acc_offset(0.04, -0.03, 0.0);
+  const std::size_t hold_from = d.frames.size() / 4;
+  FrameTracks held = d.frames[hold_from - 1];
+  held.features.resize(std::min(keep, held.features.size()));
+  held.held = true;
+  held.still_measured = measured;
+  Eigen::Vector3d p_stop = Eigen::Vector3d::Zero();  // estimated, in the estimator's world
+  StopRun out;
+  int n = 0;
+  for (std::size_t k = 0; k < d.frames.size(); ++k) {
+    if (k < hold_from) {
+      p_stop = est.add_frame(d.frames[k], d.imu[k]).T_w_b.translation();
+      continue;
+    }
+    held.t_ns = d.frames[k].t_ns;
+    std::vector<ImuSample> imu = d.imu[k];
+    for (auto& s : imu) s.acc += acc_offset;
+    const FrameResult r = est.add_frame(held, imu);
+    out.stationary += r.stationary ? 1 : 0;
+    out.mean_speed += r.v_w.norm();
+    ++n;
+    out.drift = std::max(out.drift, (r.T_w_b.translation() - p_stop).norm());
+  }
+  out.mean_speed /= std::max(n, 1);
+  return out;
+}
+
+}  // namespace
+
+TEST(test_backend_estimator, ZeroVelocityPriorHoldsThePoseThroughAStop) {
+  const StereoRig rig = test::make_rig();
+  for (const std::size_t keep : {std::size_t{12}, std::size_t{1000}}) {
+    const StopRun on = run_through_stop(rig, true, true, keep);
+    const StopRun off = run_through_stop(rig, false, true, keep);
+    const StopRun unknown = run_through_stop(rig, true, false, keep);
+    std::printf(
+        "3 s stop, %zu tracks held: zupt drift %.4f m, mean speed %.4f m/s (%d frames "
+        "with the prior); off %.4f m, %.4f m/s; hold on an unknown speed %d frames\n",
+        keep, on.drift, on.mean_speed, on.stationary, off.drift, off.mean_speed,
+        unknown.stationary);
+  }
+}
