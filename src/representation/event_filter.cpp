@@ -5,12 +5,46 @@
 #include <cmath>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include "aquaev/core/time.hpp"
 
 namespace aquaev::representation {
 
 namespace {
 constexpr TimeNs kNever = std::numeric_limits<TimeNs>::min() / 4;
+// Compact map (EventFilter::last32_): never fired.
+constexpr std::int32_t kNever32 = std::numeric_limits<std::int32_t>::min();
+constexpr std::int64_t kMaxCompactWindowNs = std::int64_t{1} << 30;
+// Relative stamps of events are kept in [kEpochLo, kEpochHi]: the support threshold
+// rel - window - 1 then stays above kNever32 for windows up to kMaxCompactWindowNs.
+constexpr std::int64_t kEpochLo =
+    std::int64_t{std::numeric_limits<std::int32_t>::min()} + 2 + kMaxCompactWindowNs;
+constexpr std::int64_t kEpochHi = std::numeric_limits<std::int32_t>::max();
+constexpr std::int64_t kEpochSlack = std::int64_t{1} << 29;  // how far time may go back [ns]
+
+/// Whether one of the 8 neighbours of the compact-map cell c holds a stamp > threshold.
+inline bool supported3x3(const std::int32_t* c, std::ptrdiff_t stride, std::int32_t threshold) {
+#if defined(__SSE2__)
+  // Lanes 0-2 of the rows above and below, lanes 0 and 2 of the centre row (lane 1 is the
+  // pixel itself, lane 3 is outside the neighbourhood; the padding keeps every load in bounds).
+  const __m128i t = _mm_set1_epi32(threshold);
+  const __m128i up = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c - stride - 1));
+  const __m128i mid = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c - 1));
+  const __m128i down = _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + stride - 1));
+  const __m128i outer = _mm_or_si128(_mm_cmpgt_epi32(up, t), _mm_cmpgt_epi32(down, t));
+  const int bits = (_mm_movemask_ps(_mm_castsi128_ps(outer)) & 7) |
+                   (_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(mid, t))) & 5);
+  return bits != 0;
+#else
+  const std::int32_t* u = c - stride;
+  const std::int32_t* d = c + stride;
+  return (u[-1] > threshold) | (u[0] > threshold) | (u[1] > threshold) | (c[-1] > threshold) |
+         (c[1] > threshold) | (d[-1] > threshold) | (d[0] > threshold) | (d[1] > threshold);
+#endif
+}
 }  // namespace
 
 EventFilter::EventFilter(int width, int height, DenoiseOptions options)
@@ -31,7 +65,20 @@ void EventFilter::reset() {
   const std::size_t map =
       static_cast<std::size_t>(stride_) * static_cast<std::size_t>(height_ + 2 * radius_);
   off_offset_ = opt_.background.same_polarity ? map : 0;
-  last_.assign(map + off_offset_, kNever);
+  const auto& b = opt_.background;
+  const std::int64_t max_window_ns = std::llround(std::max(b.window_ms, b.min_window_ms) * 1e6);
+  compact_ = radius_ == 1 && max_window_ns <= kMaxCompactWindowNs;
+  if (compact_) {
+    // + 4: the 16-byte load of the row below the last one reads 2 cells past the map.
+    last32_.assign(map + off_offset_ + 4, kNever32);
+    last_.clear();
+    keep_from_ = kEpochLo - max_window_ns;
+  } else {
+    last_.assign(map + off_offset_, kNever);
+    last32_.clear();
+  }
+  based_ = false;
+  base_ns_ = std::numeric_limits<TimeNs>::min() / 2;  // the first event re-bases
   const auto n = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
   counts_.assign(n, 0);
   hot_.assign(n, 0);
@@ -61,48 +108,129 @@ FilterStats EventFilter::filter(std::span<const Event> in, EventArray& out) {
   s.events_in = in.size();
   if (in.empty()) return s;
   out.reserve(out.size() + in.size());
-  const bool ba = opt_.enabled && opt_.background.enabled;
-  const bool hot = opt_.enabled && opt_.hot_pixels.enabled;
   const TimeNs window = window_ns();
   state_.window_ms = static_cast<double>(window) * 1e-6;
+  const bool ba = opt_.enabled && opt_.background.enabled;
+  const bool hot = opt_.enabled && opt_.hot_pixels.enabled;
+  if (ba && compact_) {
+    if (hot) {
+      filter_events<true, true, true>(in, out, s, window);
+    } else {
+      filter_events<true, true, false>(in, out, s, window);
+    }
+  } else if (ba) {
+    if (hot) {
+      filter_events<false, true, true>(in, out, s, window);
+    } else {
+      filter_events<false, true, false>(in, out, s, window);
+    }
+  } else if (hot) {
+    filter_events<false, false, true>(in, out, s, window);
+  } else {
+    filter_events<false, false, false>(in, out, s, window);
+  }
+  last_t_ns_ = std::max(last_t_ns_, in.back().t_ns);
+  return s;
+}
+
+template <bool Compact, bool Ba, bool Hot>
+void EventFilter::filter_events(std::span<const Event> in, EventArray& out, FilterStats& s,
+                                TimeNs window) {
   const TimeNs period = from_seconds(opt_.period_s);
+  // Members in locals: the stores below (counts, maps, out) would make the compiler reload them.
+  const int width = width_, height = height_;
+  const auto stride = static_cast<std::size_t>(stride_);
+  const std::size_t centre = (stride + 1) * static_cast<std::size_t>(radius_);
+  const std::size_t off = off_offset_;
+  std::uint32_t* const counts = counts_.data();
+  const std::uint8_t* const hot_mask = hot_.data();
+  std::int32_t* const map32 = last32_.data();
+  TimeNs* const map64 = last_.data();
+  // The period test below, e.t - period_start >= period, as one comparison; while the period
+  // has not started (period_start_ns_ < 0, set by the first event) every event takes it.
+  constexpr TimeNs kAlways = std::numeric_limits<TimeNs>::min();
+  TimeNs next_period = period_start_ns_ < 0 ? kAlways : period_start_ns_ + period;
+  TimeNs base = base_ns_;
+  std::uint64_t out_of_bounds = 0, rejected_hot = 0, rejected_background = 0, kept = 0;
   for (const Event& e : in) {
-    if (e.x >= width_ || e.y >= height_) {
-      ++s.out_of_bounds;
+    if (e.x >= width || e.y >= height) {
+      ++out_of_bounds;
       continue;
     }
-    if (ba || hot) {
-      if (period_start_ns_ < 0) period_start_ns_ = e.t_ns;
-      if (e.t_ns - period_start_ns_ >= period) evaluate_period(e.t_ns);
-      const std::size_t i = static_cast<std::size_t>(e.y) * static_cast<std::size_t>(width_) + e.x;
-      ++counts_[i];
-      if (hot_[i] != 0) {
-        ++s.rejected_hot;
+    if constexpr (Ba || Hot) {
+      if (e.t_ns >= next_period) {
+        if (period_start_ns_ < 0) period_start_ns_ = e.t_ns;
+        if (e.t_ns - period_start_ns_ >= period) evaluate_period(e.t_ns);
+        next_period = period_start_ns_ < 0 ? kAlways : period_start_ns_ + period;
+      }
+      const std::size_t i = static_cast<std::size_t>(e.y) * static_cast<std::size_t>(width) + e.x;
+      ++counts[i];
+      if (hot_mask[i] != 0) {
+        ++rejected_hot;
         continue;
       }
     }
-    if (ba) {
-      const std::size_t c = static_cast<std::size_t>(e.y + radius_) * stride_ + (e.x + radius_) +
-                            (e.polarity ? 0 : off_offset_);
-      const TimeNs oldest = e.t_ns - window;
+    if constexpr (Ba) {
+      const std::size_t c =
+          static_cast<std::size_t>(e.y) * stride + e.x + centre + (e.polarity ? 0 : off);
       bool supported = false;
-      for (const std::ptrdiff_t o : neighbours_) {
-        if (last_[static_cast<std::size_t>(static_cast<std::ptrdiff_t>(c) + o)] >= oldest) {
-          supported = true;
-          break;
+      if constexpr (Compact) {
+        // last >= t - window  <=>  last - base > (t - base) - window - 1, all within int32.
+        // Before the first event base_ns_ is far in the past, so the first event re-bases
+        // (the difference is taken modulo 2^64: one that wraps is outside the epoch too).
+        std::int64_t rel = static_cast<std::int64_t>(static_cast<std::uint64_t>(e.t_ns) -
+                                                     static_cast<std::uint64_t>(base));
+        if (rel < kEpochLo || rel > kEpochHi) {
+          rebase(e.t_ns);
+          base = base_ns_;
+          rel = e.t_ns - base;
         }
+        std::int32_t* cell = map32 + c;
+        supported = supported3x3(cell, static_cast<std::ptrdiff_t>(stride),
+                                 static_cast<std::int32_t>(rel - window - 1));
+        *cell = std::max(*cell, static_cast<std::int32_t>(rel));
+      } else {
+        const TimeNs oldest = e.t_ns - window;
+        for (const std::ptrdiff_t o : neighbours_) {
+          if (map64[static_cast<std::ptrdiff_t>(c) + o] >= oldest) {
+            supported = true;
+            break;
+          }
+        }
+        map64[c] = std::max(map64[c], e.t_ns);
       }
-      last_[c] = std::max(last_[c], e.t_ns);
       if (!supported) {
-        ++s.rejected_background;
+        ++rejected_background;
         continue;
       }
     }
     out.push_back(e);
-    ++s.kept;
+    ++kept;
   }
-  last_t_ns_ = std::max(last_t_ns_, in.back().t_ns);
-  return s;
+  s.out_of_bounds += out_of_bounds;
+  s.rejected_hot += rejected_hot;
+  s.rejected_background += rejected_background;
+  s.kept += kept;
+}
+
+void EventFilter::rebase(TimeNs t_ns) {
+  // The event at t_ns gets the relative stamp kEpochLo + kEpochSlack: the epoch then covers
+  // from kEpochSlack (0.54 s) before it to 2.7 s after it.
+  const TimeNs new_base = t_ns - (kEpochLo + kEpochSlack);
+  if (based_) {
+    // Stamps that can no longer support an event of the new epoch (windows up to the largest
+    // one) become kNever32; a stamp far ahead (time went back) saturates and keeps supporting
+    // every event of the epoch, as it would unshifted.
+    const std::int64_t shift = new_base - base_ns_;
+    constexpr std::int64_t kHigh = std::numeric_limits<std::int32_t>::max();
+    for (std::int32_t& v : last32_) {
+      if (v == kNever32) continue;
+      const std::int64_t nv = static_cast<std::int64_t>(v) - shift;
+      v = nv < keep_from_ ? kNever32 : static_cast<std::int32_t>(std::min(nv, kHigh));
+    }
+  }
+  base_ns_ = new_base;
+  based_ = true;
 }
 
 void EventFilter::evaluate_period(TimeNs t_ns) {

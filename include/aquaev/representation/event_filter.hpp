@@ -77,12 +77,31 @@ class EventFilter {
   /// Rate at which noise events arrive in one event's support neighbourhood [1/s].
   [[nodiscard]] double support_rate() const;
 
+  /// The loop of filter(): Compact = the 32-bit map of the default radius 1 (below), Ba = the
+  /// background-activity filter, Hot = the hot-pixel mask and counts.
+  template <bool Compact, bool Ba, bool Hot>
+  void filter_events(std::span<const Event> in, EventArray& out, FilterStats& s, TimeNs window);
+  /// Moves base_ns_ to t_ns and shifts the compact map (see last32_).
+  void rebase(TimeNs t_ns);
+
   int width_, height_;
   DenoiseOptions opt_;
   int radius_, stride_;
   std::vector<std::ptrdiff_t> neighbours_;  ///< offsets into the padded support map
-  std::vector<TimeNs> last_;                ///< padded last-event maps (support): ON, then OFF
   std::size_t off_offset_ = 0;              ///< where the OFF map starts (0: one shared map)
+  /// Padded last-event maps (support): ON, then OFF. Radius 1 with windows up to 2^30 ns (the
+  /// default) uses the compact map last32_: int32 nanoseconds relative to base_ns_, re-based
+  /// when an event falls outside the int32 range left by the window (every 2.7 s of data);
+  /// stamps too old to support any event of the new epoch become kNever32, so the check is the
+  /// same as with 64-bit stamps while time does not go back by more than 0.54 s from a
+  /// re-basing event. The 8 neighbours are then three 16-byte loads (SSE2) with no branches or
+  /// bounds checks. Otherwise last_ holds absolute 64-bit stamps, read one by one.
+  bool compact_ = false;
+  std::vector<TimeNs> last_;
+  std::vector<std::int32_t> last32_;
+  TimeNs base_ns_ = 0;
+  bool based_ = false;
+  std::int64_t keep_from_ = 0;  ///< a re-based stamp below this can support nothing: kNever32
   double image_speed_px_s_ = -1.0;
   std::vector<std::uint32_t> counts_;  ///< events per pixel in the current hot period
   std::vector<std::uint8_t> hot_;      ///< 1 = masked

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
+#include <span>
 
 #include <gtest/gtest.h>
 
@@ -221,6 +223,139 @@ TEST(BackgroundActivity, OutOfBoundsCounted) {
   EventArray kept;
   const FilterStats st = f.filter(in, kept);
   EXPECT_EQ(st.out_of_bounds, 2U);
+}
+
+/// The background-activity filter as written before the compact 32-bit map: absolute 64-bit
+/// stamps, the neighbours read one by one. The compact map must keep exactly the same events.
+class ReferenceBackground {
+ public:
+  ReferenceBackground(int w, int h, const BackgroundFilterOptions& o)
+      : w_(w), h_(h), r_(o.radius), stride_(w + 2 * o.radius) {
+    for (int dy = -r_; dy <= r_; ++dy)
+      for (int dx = -r_; dx <= r_; ++dx)
+        if (dx != 0 || dy != 0) nb_.push_back(static_cast<std::ptrdiff_t>(dy) * stride_ + dx);
+    const std::size_t map = static_cast<std::size_t>(stride_) * (h + 2 * r_);
+    off_ = o.same_polarity ? map : 0;
+    last_.assign(map + off_, std::numeric_limits<TimeNs>::min() / 4);
+  }
+  void filter(std::span<const Event> in, TimeNs window, EventArray& out) {
+    for (const Event& e : in) {
+      if (e.x >= w_ || e.y >= h_) continue;
+      const std::size_t c =
+          static_cast<std::size_t>(e.y + r_) * stride_ + (e.x + r_) + (e.polarity ? 0 : off_);
+      bool supported = false;
+      for (const std::ptrdiff_t o : nb_)
+        supported = supported || last_[static_cast<std::size_t>(c + o)] >= e.t_ns - window;
+      last_[c] = std::max(last_[c], e.t_ns);
+      if (supported) out.push_back(e);
+    }
+  }
+
+ private:
+  int w_, h_, r_, stride_;
+  std::size_t off_ = 0;
+  std::vector<std::ptrdiff_t> nb_;
+  std::vector<TimeNs> last_;
+};
+
+/// The window EventFilter::filter uses for its next call (the formula of window_ns()).
+TimeNs expected_window(const BackgroundFilterOptions& b, double noise_rate_hz, double speed) {
+  double t_ms = b.window_ms;
+  if (b.adaptive && noise_rate_hz > 0.0) {
+    const double n = ((2 * b.radius + 1) * (2 * b.radius + 1) - 1) * noise_rate_hz *
+                     (b.same_polarity ? 0.5 : 1.0);
+    t_ms = std::min(t_ms, -std::log1p(-b.max_noise_pass) / n * 1e3);
+  }
+  if (b.motion_px > 0.0 && speed > 0.0) t_ms = std::min(t_ms, b.motion_px / speed * 1e3);
+  return std::llround(std::clamp(t_ms, b.min_window_ms, b.window_ms) * 1e6);
+}
+
+/// A hard stream for the stamp maps: a moving texture with noise at an absolute start time like
+/// a recording's, forward gaps of 0.3-5 s (re-basing, stamps too old to matter), events a little
+/// out of order, out-of-bounds events, the sensor's borders and pairs of neighbours exactly one
+/// window (and one window + 1 ns) apart.
+EventArray hard_stream(EventArray events, std::uint64_t seed, TimeNs pair_gap) {
+  std::mt19937_64 rng(seed);
+  const TimeNs t0 = 1'700'000'000'000'000'000;
+  TimeNs shift = t0;
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    if (i % 40000 == 39999)
+      shift += std::uniform_int_distribution<TimeNs>(300'000'000, 5'000'000'000)(rng);
+    events[i].t_ns += shift;
+  }
+  for (std::size_t i = 0; i + 1 < events.size(); i += 97) {
+    events[i].t_ns -= std::uniform_int_distribution<TimeNs>(0, 1'000'000)(rng);  // late
+    if (i % 3 == 0) std::swap(events[i], events[i + 1]);
+  }
+  for (std::size_t i = 500; i + 3 < events.size(); i += 1777) {
+    const Event e = events[i];
+    const auto x = static_cast<std::uint16_t>(std::uniform_int_distribution<int>(0, 345)(rng));
+    const auto y = static_cast<std::uint16_t>(i % 3 == 0 ? 0 : (i % 3 == 1 ? 259 : 100));
+    const std::uint16_t xb = (i % 5 == 0) ? 0 : (i % 5 == 1 ? 345 : x);
+    events[i + 1] = Event{e.t_ns, 400, y, true};  // out of bounds
+    events[i + 2] = Event{e.t_ns, xb, y, e.polarity};
+    const std::uint16_t xn = xb == 345 ? 344 : static_cast<std::uint16_t>(xb + 1);
+    events[i + 3] = Event{e.t_ns + pair_gap + (i % 2 == 0 ? 0 : 1), xn, y, e.polarity};
+  }
+  return events;
+}
+
+struct CompactCase {
+  const char* name;
+  BackgroundFilterOptions background;
+};
+
+TEST(BackgroundActivity, CompactMapKeepsTheSameEventsAsSixtyFourBitStamps) {
+  std::vector<CompactCase> cases;
+  BackgroundFilterOptions b;
+  cases.push_back({"defaults", b});
+  b.adaptive = false;
+  b.motion_px = 0.0;
+  b.window_ms = 10.0;
+  cases.push_back({"fixed 10 ms", b});
+  b.same_polarity = false;
+  cases.push_back({"both polarities", b});
+  b = BackgroundFilterOptions{};
+  b.window_ms = 1000.0;  // the longest windows of the compact map
+  cases.push_back({"1 s", b});
+  b.window_ms = 2000.0;  // beyond: 64-bit stamps
+  cases.push_back({"2 s", b});
+  b = BackgroundFilterOptions{};
+  b.radius = 2;
+  cases.push_back({"radius 2", b});
+  const EventArray base[2] = {make_stream(0.3, 1.0, 1500.0, 31).events,
+                              make_stream(0.3, 1.0, 1500.0, 32).events};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    DenoiseOptions opt;
+    opt.hot_pixels.enabled = false;
+    opt.background = c.background;
+    const TimeNs gap =
+        c.background.adaptive ? 2'000'000 : std::llround(c.background.window_ms * 1e6);
+    for (const std::uint64_t seed : {0U, 1U}) {
+      const EventArray events = hard_stream(base[seed], seed, gap);
+      EventFilter f(346, 260, opt);
+      ReferenceBackground ref(346, 260, c.background);
+      EventArray kept, expected;
+      std::size_t total = 0;
+      int k = 0;
+      for (std::size_t i = 0; i < events.size(); i += 3001, ++k) {
+        const double speed = (k % 4 == 0) ? -1.0 : 40.0 + 150.0 * (k % 7);
+        f.set_image_speed(speed);
+        const TimeNs window = expected_window(c.background, f.state().noise_rate_hz, speed);
+        const std::span<const Event> packet(events.data() + i,
+                                            std::min<std::size_t>(3001, events.size() - i));
+        kept.clear();
+        expected.clear();
+        f.filter(packet, kept);
+        ref.filter(packet, window, expected);
+        ASSERT_EQ(kept, expected) << "packet " << k;
+        total += kept.size();
+      }
+      EXPECT_GT(total, events.size() / 4);
+      EXPECT_LT(total, events.size() * 99 / 100);
+    }
+  }
 }
 
 /// Planted hot pixels (fixed rate, fixed polarity) on top of a moving texture.
