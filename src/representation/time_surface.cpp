@@ -148,7 +148,7 @@ TimeSurface::TimeSurface(int width, int height, TimeSurfaceOptions options)
   keep_off_ = options_.polarity != PolarityMode::kOn;
   use_off_map_ = options_.polarity == PolarityMode::kSigned;
   const auto n = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-  on_.assign(n, kNever);
+  on_.assign(n + kMapPadding, kNever);
   if (use_off_map_) off_.assign(n, kNever);
 }
 
@@ -207,44 +207,140 @@ std::optional<TimeNs> TimeSurface::last_timestamp(int x, int y) const {
   return base_ns_ + static_cast<TimeNs>(v) * 1000;
 }
 
+void TimeSurface::update_merged(std::span<const Event> events) {
+  const int width = width_, height = height_;
+  std::int32_t* const map = on_.data();
+  std::uint64_t recorded = 0, dropped = 0;
+  for (const Event& e : events) {
+    if (e.x >= width || e.y >= height) {
+      ++dropped;
+      continue;
+    }
+    if (!based_) rebase(e.t_ns);
+    std::int64_t rel = relative_us(e.t_ns);
+    if (rel > kRebaseLimitUs || rel < -kRebaseLimitUs) {
+      rebase(e.t_ns);
+      rel = relative_us(e.t_ns);
+    }
+    std::int32_t& v = map[index(e.x, e.y)];
+    const auto r = static_cast<std::int32_t>(rel);
+    if (r > v) v = r;
+    ++recorded;
+  }
+  events_ += recorded;
+  dropped_ += dropped;
+}
+
 std::size_t TimeSurface::fired_pixels() const {
   std::size_t n = 0;
-  for (std::size_t i = 0; i < on_.size(); ++i) {
+  for (std::size_t i = 0; i + kMapPadding < on_.size(); ++i) {
     const bool fired = on_[i] != kNever || (use_off_map_ && off_[i] != kNever);
     n += fired ? 1 : 0;
   }
   return n;
 }
 
+namespace {
+
+/// One qualifying pixel of normal_speed: the Sobel components of its stamps (x 8, us/px) and
+/// their squared norm.
+struct SobelSample {
+  std::int64_t norm2, a, b;
+};
+
+/// The speed [px/s] normal_speed reports for Sobel components a, b (x 8, us/px).
+float sobel_speed(std::int64_t a, std::int64_t b) {
+  const double g = std::hypot(static_cast<double>(a) / 8.0, static_cast<double>(b) / 8.0);
+  return static_cast<float>(1e6 / g);
+}
+
+/// Whether all 9 stamps of the 3x3 block around r1[0] are > threshold.
+inline bool all_recent3x3(const std::int32_t* r0, const std::int32_t* r1, const std::int32_t* r2,
+                          std::int32_t threshold) {
+#if defined(__SSE2__)
+  const __m128i t = _mm_set1_epi32(threshold);
+  const __m128i a = _mm_cmpgt_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r0 - 1)), t);
+  const __m128i b = _mm_cmpgt_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r1 - 1)), t);
+  const __m128i c = _mm_cmpgt_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r2 - 1)), t);
+  return (_mm_movemask_ps(_mm_castsi128_ps(_mm_and_si128(_mm_and_si128(a, b), c))) & 7) == 7;
+#else
+  return r0[-1] > threshold && r0[0] > threshold && r0[1] > threshold && r1[-1] > threshold &&
+         r1[0] > threshold && r1[1] > threshold && r2[-1] > threshold && r2[0] > threshold &&
+         r2[1] > threshold;
+#endif
+}
+
+}  // namespace
+
 std::optional<TimeSurface::NormalSpeed> TimeSurface::normal_speed(TimeNs t_ref_ns, double window_ms,
                                                                   int step, int min_samples) const {
   if (!based_ || width_ < 3 || height_ < 3) return std::nullopt;
   const std::int64_t ref = relative_us(t_ref_ns);
   const std::int64_t oldest = ref - static_cast<std::int64_t>(window_ms * 1e3);
-  const auto recent = [&](std::int32_t t) { return t != kNever && t >= oldest; };
-  std::vector<float> speeds;
-  speeds.reserve(4096);
+  // Recent: t != kNever && t >= oldest, i.e. t > threshold (every stamp is >= kNever).
+  const auto threshold = static_cast<std::int32_t>(std::clamp<std::int64_t>(
+      std::max<std::int64_t>(oldest, std::int64_t{kNever} + 1) - 1,
+      std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
+  thread_local std::vector<SobelSample> samples;
+  samples.clear();
+  // Sobel components up to 2^24 keep |.|^2 exact and distinct norms more than 2 ulps apart in
+  // the square root; beyond, (stamps over 2 min apart) every speed is computed as it was.
+  constexpr std::int64_t kExact = std::int64_t{1} << 24;
+  bool exact = true;
   const int w = width_;
   for (int y = 1; y + 1 < height_; y += step) {
     for (int x = 1; x + 1 < w; x += step) {
       const std::int32_t* r0 = &on_[index(x, y - 1)];
       const std::int32_t* r1 = r0 + w;
       const std::int32_t* r2 = r1 + w;
-      if (!recent(r1[0]) || !recent(r0[-1]) || !recent(r0[0]) || !recent(r0[1]) ||
-          !recent(r1[-1]) || !recent(r1[1]) || !recent(r2[-1]) || !recent(r2[0]) || !recent(r2[1]))
+      if (!all_recent3x3(r0, r1, r2, threshold)) continue;
+      // Sobel x 8: 8 microseconds per pixel.
+      const std::int64_t a = (std::int64_t{r0[1]} - r0[-1]) + 2 * (std::int64_t{r1[1]} - r1[-1]) +
+                             (std::int64_t{r2[1]} - r2[-1]);
+      const std::int64_t b = (std::int64_t{r2[-1]} - r0[-1]) + 2 * (std::int64_t{r2[0]} - r0[0]) +
+                             (std::int64_t{r2[1]} - r0[1]);
+      if (a > kExact || a < -kExact || b > kExact || b < -kExact) {
+        exact = false;
+        // g = |Sobel| / 8 < 1: faster than 1e6 px/s, simultaneous (a flash), not a moving edge.
+        if (std::hypot(static_cast<double>(a) / 8.0, static_cast<double>(b) / 8.0) < 1.0) continue;
+        samples.push_back({0, a, b});
         continue;
-      // Sobel / 8: microseconds per pixel.
-      const double gx = ((r0[1] - r0[-1]) + 2.0 * (r1[1] - r1[-1]) + (r2[1] - r2[-1])) / 8.0;
-      const double gy = ((r2[-1] - r0[-1]) + 2.0 * (r2[0] - r0[0]) + (r2[1] - r0[1])) / 8.0;
-      const double g = std::hypot(gx, gy);
-      if (g < 1.0) continue;  // faster than 1e6 px/s: simultaneous (a flash), not a moving edge
-      speeds.push_back(static_cast<float>(1e6 / g));
+      }
+      const std::int64_t norm2 = a * a + b * b;
+      if (norm2 < 64) continue;  // g < 1 exactly (as above)
+      samples.push_back({norm2, a, b});
     }
   }
-  if (static_cast<int>(speeds.size()) < min_samples) return std::nullopt;
-  const auto mid = speeds.begin() + static_cast<std::ptrdiff_t>(speeds.size() / 2);
-  std::nth_element(speeds.begin(), mid, speeds.end());
-  return NormalSpeed{static_cast<double>(*mid), static_cast<int>(speeds.size())};
+  if (static_cast<int>(samples.size()) < min_samples) return std::nullopt;
+  const auto n = samples.size();
+  const auto k = static_cast<std::ptrdiff_t>(n / 2);  // median rank of the ascending speeds
+  const int count = static_cast<int>(n);
+  if (!exact) {
+    std::vector<float> speeds(n);
+    for (std::size_t i = 0; i < n; ++i) speeds[i] = sobel_speed(samples[i].a, samples[i].b);
+    std::nth_element(speeds.begin(), speeds.begin() + k, speeds.end());
+    return NormalSpeed{static_cast<double>(speeds[static_cast<std::size_t>(k)]), count};
+  }
+  // Ascending speed is descending |Sobel|^2: the median pixel is the k-th by norm2, descending.
+  // Pixels with a larger norm2 have speeds <= the median block's, smaller ones >= it; within
+  // the pixels of the median's norm2 the float speeds may differ by an ulp of hypot, so they
+  // are computed and ordered.
+  std::nth_element(samples.begin(), samples.begin() + k, samples.end(),
+                   [](const SobelSample& p, const SobelSample& q) { return p.norm2 > q.norm2; });
+  const std::int64_t median_norm2 = samples[static_cast<std::size_t>(k)].norm2;
+  std::ptrdiff_t larger = 0;
+  thread_local std::vector<float> ties;
+  ties.clear();
+  for (const SobelSample& p : samples) {
+    if (p.norm2 > median_norm2) {
+      ++larger;
+    } else if (p.norm2 == median_norm2) {
+      ties.push_back(sobel_speed(p.a, p.b));
+    }
+  }
+  const auto pos = k - larger;  // 0 <= pos < ties.size()
+  std::nth_element(ties.begin(), ties.begin() + pos, ties.end());
+  return NormalSpeed{static_cast<double>(ties[static_cast<std::size_t>(pos)]), count};
 }
 
 void TimeSurface::clear() {

@@ -46,9 +46,14 @@ class TimeSurface {
     if (r > v) v = r;
     ++events_;
   }
-  /// Records a time-ordered (or nearly ordered) batch of events.
+  /// Records a time-ordered (or nearly ordered) batch of events (the same as one update(e)
+  /// per event).
   void update(std::span<const Event> events) {
-    for (const Event& e : events) update(e);
+    if (use_off_map_ || !keep_on_ || !keep_off_) {
+      for (const Event& e : events) update(e);
+      return;
+    }
+    update_merged(events);
   }
 
   /// Renders Eq. 1 at t_ref with decay tau_ms into out (CV_8UC1, reallocated only when the size
@@ -76,6 +81,13 @@ class TimeSurface {
     double median_px_s = 0.0;
     int samples = 0;
   };
+  /// The median is selected on the exact integer |Sobel|^2 of each pixel and std::hypot is
+  /// evaluated only for the pixels that share the median's (ties), which gives the same result
+  /// as taking the median of every pixel's float speed (hypot is monotonic to within 1 ulp,
+  /// and distinct integers below 2^49 are more than 2 ulps apart in the square root); pixels
+  /// whose Sobel components exceed 2^24 (stamps over 4 s apart in one 3x3 block) take the
+  /// full path.
+  /// Reuses a per-thread scratch buffer (no allocation per call).
   [[nodiscard]] std::optional<NormalSpeed> normal_speed(TimeNs t_ref_ns, double window_ms,
                                                         int step = 2, int min_samples = 50) const;
   /// Forgets every event.
@@ -95,6 +107,8 @@ class TimeSurface {
            static_cast<std::size_t>(x);
   }
   void rebase(TimeNs t_ns);
+  /// update(events) for one map that keeps both polarities (kMerged), members held in locals.
+  void update_merged(std::span<const Event> events);
   /// floor((t - base) / 1 us)
   [[nodiscard]] std::int64_t relative_us(TimeNs t_ns) const {
     const std::int64_t d = t_ns - base_ns_;
@@ -106,7 +120,10 @@ class TimeSurface {
   bool keep_on_ = true, keep_off_ = true, use_off_map_ = false;
   TimeNs base_ns_ = 0;
   bool based_ = false;
-  std::vector<std::int32_t> on_;   // merged / ON / OFF-only map
+  // merged / ON / OFF-only map, then kMapPadding cells of kNever (normal_speed's 16-byte loads
+  // of the last row read past its end)
+  static constexpr std::size_t kMapPadding = 4;
+  std::vector<std::int32_t> on_;
   std::vector<std::int32_t> off_;  // OFF map in kSigned mode
   std::uint64_t events_ = 0, dropped_ = 0;
 };

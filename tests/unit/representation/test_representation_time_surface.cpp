@@ -1,5 +1,7 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -7,6 +9,7 @@
 
 #include "aquaev/core/camera.hpp"
 #include "aquaev/core/time.hpp"
+#include "aquaev/representation/synthetic_events.hpp"
 #include "aquaev/representation/time_surface.hpp"
 
 namespace aquaev::representation {
@@ -112,6 +115,106 @@ TEST(TimeSurface, RejectsBadArguments) {
   TimeSurface ts(2, 2);
   cv::Mat out;
   EXPECT_THROW(ts.render(0, 0.0, out), InputError);
+}
+
+/// normal_speed as it was written before the integer median (hypot and a float per pixel), on
+/// the stamps last_timestamp() gives; t_ref - (first event time) must be a multiple of 1 us.
+std::optional<TimeSurface::NormalSpeed> reference_normal_speed(const TimeSurface& ts, TimeNs t_ref,
+                                                               double window_ms, int step,
+                                                               int min_samples) {
+  const int w = ts.width(), h = ts.height();
+  const TimeNs oldest = t_ref - static_cast<std::int64_t>(window_ms * 1e3) * 1000;
+  std::vector<std::optional<TimeNs>> st(static_cast<std::size_t>(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) st[static_cast<std::size_t>(y) * w + x] = ts.last_timestamp(x, y);
+  const auto at = [&](int x, int y) { return st[static_cast<std::size_t>(y) * w + x]; };
+  const auto us = [&](int x, int y) { return static_cast<double>(*at(x, y) / 1000); };
+  std::vector<float> speeds;
+  for (int y = 1; y + 1 < h; y += step) {
+    for (int x = 1; x + 1 < w; x += step) {
+      bool recent = true;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) recent = recent && at(x + dx, y + dy) >= oldest;
+      if (!recent) continue;
+      // (stamps are whole microseconds from the first event: differences are exact)
+      const double gx =
+          ((us(x + 1, y - 1) - us(x - 1, y - 1)) + 2.0 * (us(x + 1, y) - us(x - 1, y)) +
+           (us(x + 1, y + 1) - us(x - 1, y + 1))) /
+          8.0;
+      const double gy =
+          ((us(x - 1, y + 1) - us(x - 1, y - 1)) + 2.0 * (us(x, y + 1) - us(x, y - 1)) +
+           (us(x + 1, y + 1) - us(x + 1, y - 1))) /
+          8.0;
+      const double g = std::hypot(gx, gy);
+      if (g < 1.0) continue;
+      speeds.push_back(static_cast<float>(1e6 / g));
+    }
+  }
+  if (static_cast<int>(speeds.size()) < min_samples) return std::nullopt;
+  const auto mid = speeds.begin() + static_cast<std::ptrdiff_t>(speeds.size() / 2);
+  std::nth_element(speeds.begin(), mid, speeds.end());
+  return TimeSurface::NormalSpeed{static_cast<double>(*mid), static_cast<int>(speeds.size())};
+}
+
+void expect_same_speed(const TimeSurface& ts, TimeNs t_ref, double window_ms, int step,
+                       int min_samples) {
+  const auto got = ts.normal_speed(t_ref, window_ms, step, min_samples);
+  const auto want = reference_normal_speed(ts, t_ref, window_ms, step, min_samples);
+  ASSERT_EQ(got.has_value(), want.has_value()) << "window " << window_ms << " step " << step;
+  if (!got) return;
+  EXPECT_EQ(got->samples, want->samples) << "window " << window_ms << " step " << step;
+  EXPECT_EQ(got->median_px_s, want->median_px_s) << "window " << window_ms << " step " << step;
+}
+
+TEST(TimeSurface, NormalSpeedEqualsTheFloatMedian) {
+  constexpr TimeNs t0 = 1'700'000'000'000'000'000;
+  // Moving textures (stamps on a 1 us grid: many equal |Sobel|^2, so the tie handling counts).
+  for (const double v : {0.02, 0.1, 0.3, 1.5}) {
+    MovingTextureOptions o;
+    o.vx_px_per_ms = v;
+    o.vy_px_per_ms = -v / 2.5;
+    o.duration_ms = 120.0;
+    o.t0_ns = t0;
+    o.seed = 5;
+    TimeSurface ts(o.width, o.height);
+    const EventArray events = generate_moving_texture(o);
+    ts.update(Event{t0, 0, 0, true});  // the base: t_ref - base is whole microseconds
+    ts.update(events);
+    // The batch update (one loop for the merged map) records what one update(e) each does.
+    TimeSurface one_by_one(o.width, o.height);
+    one_by_one.update(Event{t0, 0, 0, true});
+    for (const Event& e : events) one_by_one.update(e);
+    ASSERT_EQ(ts.events(), one_by_one.events());
+    for (int y = 0; y < o.height; ++y)
+      for (int x = 0; x < o.width; ++x)
+        ASSERT_EQ(ts.last_timestamp(x, y), one_by_one.last_timestamp(x, y));
+    for (const double window : {5.0, 30.0, 300.0})
+      for (const int step : {1, 2, 3})
+        for (const double at_ms : {60.0, 120.0})
+          expect_same_speed(ts, t0 + from_ms(at_ms), window, step, 50);
+  }
+  // Random stamps: isolated ones, planes (gradients of whole us/px, |Sobel| = 8 exactly at 1 us/
+  // px: a speed of 1e6 px/s, kept; flat: dropped), and stamps spread over 100 s (Sobel
+  // components beyond 2^24 us: the full path).
+  std::mt19937_64 rng(3);
+  for (int trial = 0; trial < 12; ++trial) {
+    TimeSurface ts(97, 61);
+    ts.update(Event{t0, 0, 0, true});
+    const TimeNs span = trial < 4 ? from_ms(50.0) : (trial < 8 ? from_ms(2.0) : from_ms(100000.0));
+    std::uniform_int_distribution<TimeNs> dt(0, span);
+    const int cx = trial % 3, cy = trial % 2;
+    for (int y = 0; y < ts.height(); ++y) {
+      for (int x = 0; x < ts.width(); ++x) {
+        if (rng() % 10 == 0) continue;
+        const TimeNs plane = (trial % 4 == 1) ? from_ms(1.0) + (cx * x + cy * y) * 1000 : 0;
+        const TimeNs t = (trial % 4 == 1) ? t0 + plane : t0 + 1000 + dt(rng);
+        ts.update(Event{t, static_cast<std::uint16_t>(x), static_cast<std::uint16_t>(y), true});
+      }
+    }
+    for (const double window : {1.0, 60.0, 200000.0})
+      for (const int step : {1, 2})
+        expect_same_speed(ts, t0 + span + from_ms(1.0), window, step, 5);
+  }
 }
 
 TEST(Undistorter, IdentityForAnUndistortedCameraAndMovesPixelsOtherwise) {
