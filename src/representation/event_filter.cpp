@@ -15,6 +15,9 @@ namespace aquaev::representation {
 
 namespace {
 constexpr TimeNs kNever = std::numeric_limits<TimeNs>::min() / 4;
+// counts_: the top bit is the hot-pixel mask (hot_) of the pixel, so that the per-event loop
+// reads one array; evaluate_period works on the plain counts.
+constexpr std::uint32_t kHotBit = 1U << 31;
 // Compact map (EventFilter::last32_): never fired.
 constexpr std::int32_t kNever32 = std::numeric_limits<std::int32_t>::min();
 constexpr std::int64_t kMaxCompactWindowNs = std::int64_t{1} << 30;
@@ -107,7 +110,10 @@ FilterStats EventFilter::filter(std::span<const Event> in, EventArray& out) {
   FilterStats s;
   s.events_in = in.size();
   if (in.empty()) return s;
-  out.reserve(out.size() + in.size());
+  // Room for every event, growing geometrically: callers that append packet after packet to
+  // one array would otherwise reallocate (and copy it) on every call.
+  const std::size_t need = out.size() + in.size();
+  if (out.capacity() < need) out.reserve(std::max(need, 2 * out.capacity()));
   const TimeNs window = window_ns();
   state_.window_ms = static_cast<double>(window) * 1e-6;
   const bool ba = opt_.enabled && opt_.background.enabled;
@@ -143,7 +149,6 @@ void EventFilter::filter_events(std::span<const Event> in, EventArray& out, Filt
   const std::size_t centre = (stride + 1) * static_cast<std::size_t>(radius_);
   const std::size_t off = off_offset_;
   std::uint32_t* const counts = counts_.data();
-  const std::uint8_t* const hot_mask = hot_.data();
   std::int32_t* const map32 = last32_.data();
   TimeNs* const map64 = last_.data();
   // The period test below, e.t - period_start >= period, as one comparison; while the period
@@ -164,8 +169,7 @@ void EventFilter::filter_events(std::span<const Event> in, EventArray& out, Filt
         next_period = period_start_ns_ < 0 ? kAlways : period_start_ns_ + period;
       }
       const std::size_t i = static_cast<std::size_t>(e.y) * static_cast<std::size_t>(width) + e.x;
-      ++counts[i];
-      if (hot_mask[i] != 0) {
+      if ((++counts[i] & kHotBit) != 0) {
         ++rejected_hot;
         continue;
       }
@@ -235,9 +239,11 @@ void EventFilter::rebase(TimeNs t_ns) {
 
 void EventFilter::evaluate_period(TimeNs t_ns) {
   const double elapsed_s = to_seconds(t_ns - period_start_ns_);
+  for (std::uint32_t& c : counts_) c &= ~kHotBit;  // plain counts for the evaluation
   if (opt_.enabled && opt_.hot_pixels.enabled) mask_hot_pixels(elapsed_s);
   if (opt_.enabled && opt_.background.enabled) estimate_noise(elapsed_s);
-  std::fill(counts_.begin(), counts_.end(), 0U);
+  // The next period's counts start at 0, with the mask's flag.
+  for (std::size_t i = 0; i < counts_.size(); ++i) counts_[i] = hot_[i] != 0 ? kHotBit : 0U;
   period_start_ns_ = t_ns;
 }
 

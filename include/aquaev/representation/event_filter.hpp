@@ -103,8 +103,10 @@ class EventFilter {
   bool based_ = false;
   std::int64_t keep_from_ = 0;  ///< a re-based stamp below this can support nothing: kNever32
   double image_speed_px_s_ = -1.0;
-  std::vector<std::uint32_t> counts_;  ///< events per pixel in the current hot period
-  std::vector<std::uint8_t> hot_;      ///< 1 = masked
+  /// Events per pixel in the current hot period; the top bit is set where hot_ is (the
+  /// per-event loop tests it instead of reading hot_).
+  std::vector<std::uint32_t> counts_;
+  std::vector<std::uint8_t> hot_;  ///< 1 = masked
   TimeNs period_start_ns_ = -1;
   TimeNs last_t_ns_ = -1;
   FilterState state_;

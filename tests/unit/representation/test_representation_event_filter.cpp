@@ -374,6 +374,30 @@ EventArray with_hot_pixels(EventArray events, const std::vector<std::pair<int, i
   return events;
 }
 
+TEST(HotPixels, MaskedEventsAreRejectedAndTheRestFilteredAsWithoutTheMask) {
+  // One event per call, so that masked() after the call is the mask the event met; the
+  // reference is the 64-bit BA filter on the events of unmasked pixels.
+  const std::vector<std::pair<int, int>> hot{{40, 40}, {200, 100}, {0, 0}, {345, 259}};
+  const auto s = make_stream(0.2, 0.3, 1200.0, 4);
+  const EventArray events = with_hot_pixels(s.events, hot, 300.0, 1200.0);
+  const DenoiseOptions opt;
+  EventFilter f(346, 260, opt);
+  ReferenceBackground ref(346, 260, opt.background);
+  EventArray kept, expected;
+  std::size_t masked_events = 0;
+  for (const Event& e : events) {
+    const TimeNs window = expected_window(opt.background, f.state().noise_rate_hz, -1.0);
+    f.filter(std::span<const Event>(&e, 1), kept);
+    if (f.masked(e.x, e.y)) {
+      ++masked_events;
+    } else {
+      ref.filter(std::span<const Event>(&e, 1), window, expected);
+    }
+  }
+  EXPECT_GT(masked_events, 500U);
+  EXPECT_EQ(kept, expected);
+}
+
 TEST(HotPixels, PlantedHotPixelsAreMasked) {
   const std::vector<std::pair<int, int>> hot{{10, 10},  {100, 50}, {200, 130}, {300, 200},
                                              {50, 240}, {170, 20}, {330, 100}};
