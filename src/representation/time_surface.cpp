@@ -284,7 +284,8 @@ std::optional<TimeSurface::NormalSpeed> TimeSurface::normal_speed(TimeNs t_ref_n
   thread_local std::vector<SobelSample> samples;
   samples.clear();
   // Sobel components up to 2^24 keep |.|^2 exact and distinct norms more than 2 ulps apart in
-  // the square root; beyond, (stamps over 2 min apart) every speed is computed as it was.
+  // the square root; beyond (stamps over 4 s apart in one 3x3 block) every speed is computed
+  // as it was.
   constexpr std::int64_t kExact = std::int64_t{1} << 24;
   bool exact = true;
   const int w = width_;
@@ -294,7 +295,7 @@ std::optional<TimeSurface::NormalSpeed> TimeSurface::normal_speed(TimeNs t_ref_n
       const std::int32_t* r1 = r0 + w;
       const std::int32_t* r2 = r1 + w;
       if (!all_recent3x3(r0, r1, r2, threshold)) continue;
-      // Sobel x 8: 8 microseconds per pixel.
+      // Sobel: 8 x the gradient of the stamps [us/px].
       const std::int64_t a = (std::int64_t{r0[1]} - r0[-1]) + 2 * (std::int64_t{r1[1]} - r1[-1]) +
                              (std::int64_t{r2[1]} - r2[-1]);
       const std::int64_t b = (std::int64_t{r2[-1]} - r0[-1]) + 2 * (std::int64_t{r2[0]} - r0[0]) +
