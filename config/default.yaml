@@ -210,7 +210,7 @@ pipeline:
   image_speed_min_samples: 50
   hold_when_still: true
   still_speed_px_s: 4.0
-  still_from_tracks: true
+  still_from_tracks: false
   map_archive_max_points: 50000
 calibration:
   orthonormality: 1e-05

@@ -80,7 +80,9 @@ FrameOutput Odometry::process(const StereoEventPacket& packet) {
     if (hold_since_ns_ < 0) {
       hold_since_ns_ = packet.t_ref_ns;
       const double still = config_.pipeline.still_speed_px_s;
-      hold_measured_ = (track_speed_px_s_ >= 0.0 && track_speed_px_s_ < still) ||
+      // Measured by what started the hold: the tracks' flow only when it may start one.
+      hold_measured_ = (config_.pipeline.still_from_tracks && track_speed_px_s_ >= 0.0 &&
+                        track_speed_px_s_ < still) ||
                        (image_speed_px_s_ >= 0.0 && image_speed_px_s_ < still);
     }
     track_speed_px_s_ = -1.0;

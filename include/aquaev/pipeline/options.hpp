@@ -43,8 +43,12 @@ struct PipelineOptions {
   /// and lags a stop by about that much, while the slowing surface fades and the tracks on it
   /// are lost (docs/pipeline.md, "Holding still"). A hold ends on the normal speed measured over
   /// the events since the hold began only (at most image_speed_window_ms), so the lag cannot end
-  /// it either. false: holds start and end on the normal speed over the whole window.
-  bool still_from_tracks = true;
+  /// it either. false (default): holds start and end on the normal speed over the whole window.
+  /// Off because the randomised sets said so (docs/pipeline.md, "Holding still"): it fixed the
+  /// stop it was made for, but on the fresh seeds 8000-8029 it gave more re-initialisations
+  /// (IMU 5 -> 7, events only 52 -> 75) and one IMU run of 314 % of the path; on a sparse
+  /// surface KLT tracks stand still while the image moves, and those holds are wrong.
+  bool still_from_tracks = false;
   /// Landmarks that left the estimator's window are kept for the map (map.ply) up to this many;
   /// beyond it the oldest are dropped and counted (summary.json map_points_dropped). `aquaev run`
   /// streams them to disk as they come, so this bounds only what a caller leaves undrained
