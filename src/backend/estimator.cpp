@@ -142,8 +142,7 @@ FrameResult Estimator::add_frame(const FrameTracks& frame,
 
 bool Estimator::at_standstill(const Frame& cur) const {
   const auto& z = opt_.zupt;
-  if (!z.enabled || !imu_active_ || !newest_held_ || !newest_still_measured_ || !cur.pre ||
-      window_.size() < 2)
+  if (!z.enabled || !imu_active_ || !newest_still_measured_ || !cur.pre || window_.size() < 2)
     return false;
   return newest_rate_deg_s_ <= z.max_rate_deg_s;
 }

@@ -40,22 +40,15 @@ TrackerStats FeatureTracker::process(const cv::Mat& image, const Pyramid& pyrami
     history_.resize(static_cast<std::size_t>(opt_.reference_span));
     history_[static_cast<std::size_t>(frame_ % opt_.reference_span)] = pyramid;
   }
-  remember_frame(image, pyramid);
+  remember_frame(pyramid);
   return stats;
 }
 
-void FeatureTracker::remember_frame(const cv::Mat& image, const Pyramid& pyramid) {
+void FeatureTracker::remember_frame(const Pyramid& pyramid) {
   if (opt_.resume_span <= 0) return;
   recent_.resize(static_cast<std::size_t>(opt_.resume_span));
   RecentFrame& r = recent_[static_cast<std::size_t>(frame_ % opt_.resume_span)];
-  r.pyramid = pyramid;
-  int active = 0;
-  const auto thr = static_cast<int>(std::floor(opt_.support_threshold));
-  for (int y = 0; y < image.rows; ++y) {
-    const unsigned char* row = image.ptr<unsigned char>(y);
-    for (int x = 0; x < image.cols; ++x) active += row[x] > thr ? 1 : 0;
-  }
-  r.active = active;
+  r.pyramid = pyramid;  // its level 0 is the image: the active pixels are counted on a resume
   r.uv.clear();
   for (const Track& t : tracks_) r.uv.emplace_back(t.id, t.uv);
   std::sort(r.uv.begin(), r.uv.end(),
@@ -74,17 +67,33 @@ bool FeatureTracker::resume_klt(const Pyramid& pyramid, std::vector<cv::Point2f>
   const auto slot = [&](int back) -> const RecentFrame& {
     return recent_[static_cast<std::size_t>((frame_ - 1 - back) % opt_.resume_span)];
   };
+  // Pixels above support_threshold of each kept frame (-1: empty slot), counted only here: a
+  // resume is rare, and the images are the pyramids' level 0.
+  std::vector<int> active(static_cast<std::size_t>(std::max(span, 0)), -1);
+  const auto thr = static_cast<int>(std::floor(opt_.support_threshold));
+  for (int k = 0; k < span; ++k) {
+    const RecentFrame& r = slot(k);
+    if (r.pyramid.empty()) continue;
+    const cv::Mat& img = r.pyramid.front();
+    int count = 0;
+    for (int y = 0; y < img.rows; ++y) {
+      const unsigned char* row = img.ptr<unsigned char>(y);
+      for (int x = 0; x < img.cols; ++x) count += row[x] > thr ? 1 : 0;
+    }
+    active[static_cast<std::size_t>(k)] = count;
+  }
   for (std::size_t i = 0; i < n; ++i) {
     int best_active = -1;
     start[i] = tracks_[i].uv;
     for (int k = 0; k < span; ++k) {
       const RecentFrame& r = slot(k);
-      if (r.active <= best_active || r.pyramid.empty()) continue;
+      const int a = active[static_cast<std::size_t>(k)];
+      if (a <= best_active) continue;
       const auto it = std::lower_bound(r.uv.begin(), r.uv.end(), tracks_[i].id,
                                        [](const std::pair<std::uint64_t, cv::Point2f>& e,
                                           std::uint64_t id) { return e.first < id; });
       if (it == r.uv.end() || it->first != tracks_[i].id) continue;
-      best_active = r.active;
+      best_active = a;
       from[i] = k;
       start[i] = it->second;
     }

@@ -260,7 +260,7 @@ class Estimator {
   Restart restart_;
   bool ever_aligned_ = false;
   TimeNs prev_frame_ns_ = 0;            ///< time of the last measured frame (blind-stretch check)
-  bool newest_still_measured_ = false;  ///< and the hold began on a measured stop
+  bool newest_still_measured_ = false;  ///< the newest frame is held, its hold on a measured stop
   double newest_rate_deg_s_ = 0.0;      ///< mean bias-corrected angular rate of the newest interval
   bool newest_held_ = false;  ///< the newest frame repeats held tracks (FrameTracks::held)
   double newest_image_speed_px_s_ = -1.0;  ///< FrameTracks::image_speed_px_s of the newest frame

@@ -73,8 +73,7 @@ class FeatureTracker {
  private:
   /// A tracked frame kept for resuming after a hold.
   struct RecentFrame {
-    Pyramid pyramid;
-    int active = -1;  ///< pixels above support_threshold; < 0: empty slot
+    Pyramid pyramid;                                        ///< empty: an unused slot
     std::vector<std::pair<std::uint64_t, cv::Point2f>> uv;  ///< track positions, by id
   };
 
@@ -85,7 +84,7 @@ class FeatureTracker {
   bool resume_klt(const Pyramid& pyramid, std::vector<cv::Point2f>& p1,
                   std::vector<unsigned char>& converged, std::vector<unsigned char>& ok,
                   TrackerStats& stats);
-  void remember_frame(const cv::Mat& image, const Pyramid& pyramid);
+  void remember_frame(const Pyramid& pyramid);
   void refine_against_references(const Pyramid& pyramid, std::vector<cv::Point2f>& p1,
                                  const std::vector<unsigned char>& ok, TrackerStats& stats);
   void reject_ransac(std::vector<Eigen::Vector2d>& prev_xn, TrackerStats& stats);
