@@ -36,7 +36,7 @@ frontend:
     support_threshold: 10.0
     static_motion_px: 0.0
     static_radius_px: 0.5
-    resume_span: 24
+    resume_span: 0
     klt:
       win_size: 11
       max_level: 2

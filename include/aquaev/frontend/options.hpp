@@ -78,8 +78,9 @@ struct TrackerOptions {
   /// from the last tracked one. A stop fades the time surface while the vehicle slows down, so
   /// the last tracked image before a hold is nearly empty, and a KLT from it to the fresh
   /// surface after the stop loses almost every track (docs/frontend.md, "Resuming after a
-  /// hold"). 0 disables (from the last tracked frame, as before).
-  int resume_span = 24;
+  /// hold"). 0 (default) disables: from the last tracked frame. Off because fresh seeds
+  /// 9000-9007 said so (IMU seed 9002 1.89 -> 17.74 % with it; docs/benchmarks.md).
+  int resume_span = 0;
   KltOptions klt;
 
   template <class V>
