@@ -199,6 +199,15 @@ backend:
     enabled: true
     sigma_mps: 0.02
     max_rate_deg_s: 3.0
+  stereo_calib:
+    enabled: true
+    without_imu: true
+    offset: false
+    offset_sigma_px: 2.0
+    max_offset_px: 8.0
+    scale: true
+    scale_sigma: 0.01
+    max_scale: 0.04
 pipeline:
   serial: false
   min_events_per_frame: 200

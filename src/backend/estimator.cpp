@@ -245,7 +245,8 @@ void Estimator::remember_good(const Frame& f) {
 
 bool Estimator::try_start(std::unique_ptr<Frame> f, FrameResult& res) {
   int ok = 0;
-  for (const auto& [id, o] : f->obs) ok += triangulate_stereo(rig_, o, opt_.triangulation) ? 1 : 0;
+  for (const auto& [id, o] : f->obs)
+    ok += triangulate_stereo(rig_, o, opt_.triangulation, right_correction()) ? 1 : 0;
   res.state = TrackingState::kInitializing;
   if (ok < opt_.init.min_stereo_points) return false;
   const State s0 = start_state(f->t_ns);
@@ -432,6 +433,9 @@ void Estimator::fill_result(const Frame& f, FrameResult& res) const {
   res.ba = f.ba();
   res.bg = f.bg();
   res.keyframe = f.keyframe;
+  const Eigen::Vector2d c = right_correction();
+  res.stereo_offset_px = rig_.right ? c.x() * rig_.right->fx() : 0.0;
+  res.stereo_scale = c.y();
   int tri = 0, tracked = 0;
   std::vector<double> depths;
   const Eigen::Isometry3d T_cl_w = (f.T_w_b() * rig_.T_b_cl).inverse();

@@ -130,6 +130,25 @@ double Estimator::velocity_image_speed(const Frame& cur, const FrameResult& res)
   return rig_.left->fx() * std::hypot(v_c.x(), v_c.y()) / res.median_depth_m;
 }
 
+bool Estimator::correction_used() const {
+  return opt_.stereo_calib.enabled && rig_.right != nullptr;
+}
+
+bool Estimator::correction_estimated() const {
+  return correction_used() && (imu_active_ || opt_.stereo_calib.without_imu);
+}
+
+bool Estimator::correction_in_factors() const {
+  // Not while it is neither estimated nor different from zero: the factors are then the plain
+  // ones, bit for bit (events only by default).
+  return correction_estimated() || (correction_used() && !right_correction().isZero(0.0));
+}
+
+Eigen::Vector2d Estimator::right_correction() const {
+  if (!correction_used()) return Eigen::Vector2d::Zero();
+  return {(*right_correction_)[0], (*right_correction_)[1]};
+}
+
 bool Estimator::plausible(const Eigen::Vector3d& v, const Eigen::Vector3d& ba,
                           const Eigen::Vector3d& bg) const {
   const auto& F = opt_.failure;

@@ -28,6 +28,7 @@ void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out) cons
   const double wr = rig_.right->fx() / opt_.solver.pixel_sigma;
   const Eigen::Isometry3d T_b_cr = rig_.T_b_cr();
   double* pa = const_cast<double*>(a->pose);
+  double* corr = correction_in_factors() ? right_correction_->data() : nullptr;
   for (const auto& f : window_) {
     const auto it = f->obs.find(l.id);
     if (it == f->obs.end()) continue;
@@ -35,11 +36,16 @@ void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out) cons
     double* pf = f->pose;
     if (f->id == a->id) {
       if (o.xn_right) {
-        out.push_back(
-            {std::make_unique<StereoAnchorFactor>(l.bearing, *o.xn_right, rig_.T_cr_cl, wr),
-             {&l.rho},
-             l.id,
-             f->id});
+        auto anchor =
+            std::make_unique<StereoAnchorFactor>(l.bearing, *o.xn_right, rig_.T_cr_cl, wr);
+        if (corr) {
+          out.push_back({std::make_unique<RightAnchorFactor>(std::move(anchor), *o.xn_right, wr),
+                         {&l.rho, corr},
+                         l.id,
+                         f->id});
+        } else {
+          out.push_back({std::move(anchor), {&l.rho}, l.id, f->id});
+        }
       }
       continue;
     }
@@ -49,11 +55,16 @@ void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out) cons
          l.id,
          f->id});
     if (o.xn_right) {
-      out.push_back(
-          {std::make_unique<ReprojectionFactor>(l.bearing, *o.xn_right, rig_.T_b_cl, T_b_cr, wr),
-           {pa, pf, &l.rho},
-           l.id,
-           f->id});
+      auto right =
+          std::make_unique<ReprojectionFactor>(l.bearing, *o.xn_right, rig_.T_b_cl, T_b_cr, wr);
+      if (corr) {
+        out.push_back({std::make_unique<RightReprojectionFactor>(std::move(right), *o.xn_right, wr),
+                       {pa, pf, &l.rho, corr},
+                       l.id,
+                       f->id});
+      } else {
+        out.push_back({std::move(right), {pa, pf, &l.rho}, l.id, f->id});
+      }
     }
   }
 }
@@ -121,6 +132,32 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
     }
   }
   auto& owned = sp.owned;
+  double* c = right_correction_->data();
+  const bool prior_has_correction =
+      prior_ && std::find(prior_->blocks.begin(), prior_->blocks.end(), c) != prior_->blocks.end();
+  if (correction_in_factors() || prior_has_correction) {
+    // The right camera's correction (StereoCalibOptions): estimated by full solves, held by
+    // local steps; added before the marginalisation prior, which may refer to it.
+    const auto& o = opt_.stereo_calib;
+    problem.AddParameterBlock(c, 2);
+    if (motion_only || !correction_estimated() || (!o.offset && !o.scale)) {
+      problem.SetParameterBlockConstant(c);
+    } else {
+      if (!o.offset || !o.scale) {  // hold the entry that is not estimated
+        sp.correction_manifold =
+            std::make_unique<ceres::SubsetManifold>(2, std::vector<int>{o.offset ? 1 : 0});
+        problem.SetManifold(c, sp.correction_manifold.get());
+      }
+      const double fx = rig_.right->fx();
+      problem.SetParameterLowerBound(c, 0, -o.max_offset_px / fx);
+      problem.SetParameterUpperBound(c, 0, o.max_offset_px / fx);
+      problem.SetParameterLowerBound(c, 1, -o.max_scale);
+      problem.SetParameterUpperBound(c, 1, o.max_scale);
+      owned.push_back(std::make_unique<DiagonalPrior2Factor>(
+          Eigen::Vector2d::Zero(), Eigen::Vector2d(o.offset_sigma_px / fx, o.scale_sigma)));
+      problem.AddResidualBlock(owned.back().get(), nullptr, c);
+    }
+  }
   Frame& newest_frame = *window_.back();
   // The local (non-keyframe) step moves the newest state. With the IMU the previous frame's
   // velocity and biases move too (its pose is held), constrained by the IMU factors on both

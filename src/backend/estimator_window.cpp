@@ -31,7 +31,8 @@ int Estimator::seed_depths() {
       const Frame& newest = *window_.back();
       const auto it = newest.obs.find(id);
       if (it == newest.obs.end()) continue;
-      if (const auto p = triangulate_stereo(rig_, it->second, opt_.triangulation)) {
+      if (const auto p =
+              triangulate_stereo(rig_, it->second, opt_.triangulation, right_correction())) {
         l.has_depth = true;
         l.anchor = newest.id;
         l.bearing = it->second.xn_left;
@@ -49,7 +50,7 @@ int Estimator::seed_depths() {
       hist_frames.push_back(f.get());
     }
     if (hist.empty()) continue;
-    if (const auto s = seed_depth(rig_, hist, opt_.triangulation)) {
+    if (const auto s = seed_depth(rig_, hist, opt_.triangulation, right_correction())) {
       l.has_depth = true;
       l.anchor = hist_frames[s->index]->id;
       l.bearing = hist[s->index]->xn_left;
@@ -129,7 +130,7 @@ void Estimator::marginalize_oldest() {
     prior_ = m.marginalize(marg);
     if (prior_) {  // a prior must only touch frames that stay in the window
       for (double* b : prior_->blocks) {
-        bool found = false;
+        bool found = b == right_correction_->data();
         for (std::size_t k = 1; k < window_.size(); ++k) {
           found = found || b == window_[k]->pose || b == window_[k]->sb;
         }

@@ -39,14 +39,14 @@ constexpr const char* kDiagnosticsHeader =
     "metric_ms,bo_ms,search_ms,prior_ms,tracked_landmarks,kept_left,kept_right,"
     "noise_rate_hz,masked_pixels,kept_fraction,tau_lo_ms,tau_hi_ms,image_speed_px_s,"
     "escalated,coasting,still,epipolar_offset_px,pos_sigma_m,rot_sigma_deg,events_ms,speed_ms,"
-    "tau_ctrl_ms,zupt";
+    "tau_ctrl_ms,zupt,stereo_offset_px,stereo_scale";
 
 std::string diagnostics_row(const FrameOutput& f) {
   const auto& b = f.backend;
   return fmt::format(
       "{},{},{:.4f},{:.6g},{},{},{},{},{},{},{},{},{},{:.3f},{},{:.4f},{:.4f},{:.4f},{:.4f},"
       "{:.4f},{},{},{:.4f},{:.4f},{:.4f},{:.4f},{},{},{},{:.4f},{},{:.4f},{:.3f},{:.3f},{:.2f},{},"
-      "{},{},{:.3f},{:.4g},{:.4g},{:.4f},{:.4f},{:.4f},{}",
+      "{},{},{:.3f},{:.4g},{:.4g},{:.4f},{:.4f},{:.4f},{},{:.3f},{:.5f}",
       eval::format_seconds(f.t_ns), f.tracked ? 1 : 0, f.tau_ms, f.metric, f.tau_stage,
       f.events_left, f.events_right, f.features, f.stereo_matches, b.triangulated, b.new_depths,
       b.keyframe ? 1 : 0, backend::to_string(b.state), b.solve_ms, b.solver_iterations,
@@ -55,7 +55,7 @@ std::string diagnostics_row(const FrameOutput& f) {
       f.kept_left, f.kept_right, f.noise_rate_hz, f.masked_pixels, f.kept_fraction, f.tau_lo_ms,
       f.tau_hi_ms, f.image_speed_px_s, b.escalated ? 1 : 0, b.coasting ? 1 : 0, f.still ? 1 : 0,
       f.epipolar_offset_px, b.position_sigma_m(), b.rotation_sigma_deg(), f.events_ms, f.speed_ms,
-      f.tau_ctrl_ms, b.stationary ? 1 : 0);
+      f.tau_ctrl_ms, b.stationary ? 1 : 0, b.stereo_offset_px, b.stereo_scale);
 }
 
 std::string ply_vertex(const backend::MapPoint& p) {

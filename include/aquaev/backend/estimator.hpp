@@ -7,6 +7,7 @@
 /// body frame. After a failure the estimator re-initialises from the last good pose, so the
 /// trajectory continues in the same world frame. See docs/backend.md.
 
+#include <array>
 #include <cstdint>
 #include <deque>
 #include <map>
@@ -61,6 +62,11 @@ struct FrameResult {
   double reproj_rms_px = 0.0;
   bool escalated = false;   ///< the local step was redone as a full window solve
   bool stationary = false;  ///< a standstill: zero-velocity prior on this frame (ZuptOptions)
+  /// The right camera's estimated correction (StereoCalibOptions): its observations sit
+  /// stereo_offset_px right of, and (1 + stereo_scale) times as far from the centre as, where the
+  /// calibration projects them.
+  double stereo_offset_px = 0.0;
+  double stereo_scale = 0.0;
   /// A visual failure was bridged by the IMU: the pose is the IMU prediction (state tracking).
   bool coasting = false;
   int reinitialisations = 0;  ///< total so far
@@ -237,6 +243,14 @@ class Estimator {
   /// Image speed [px/s] the newest state's velocity would cause (0 when not checked: no IMU, no
   /// depth, or failure.max_image_speed_ratio 0).
   [[nodiscard]] double velocity_image_speed(const Frame& cur, const FrameResult& res) const;
+  /// Whether the right-camera factors carry the correction block, and whether a full solve
+  /// estimates it (StereoCalibOptions).
+  [[nodiscard]] bool correction_used() const;
+  [[nodiscard]] bool correction_estimated() const;
+  /// Whether visual_factors() gives the right-camera factors the correction block.
+  [[nodiscard]] bool correction_in_factors() const;
+  /// The right camera's correction (b on its normalized plane, s); zero when not used.
+  [[nodiscard]] Eigen::Vector2d right_correction() const;
   [[nodiscard]] bool plausible(const Eigen::Vector3d& v, const Eigen::Vector3d& ba,
                                const Eigen::Vector3d& bg) const;
   /// With active IMU factors a visual failure is bridged by the IMU for failure.max_coast_s when
@@ -277,6 +291,10 @@ class Estimator {
   std::uint64_t next_frame_id_ = 0;
   std::vector<MapPoint> archive_;
   std::unique_ptr<SolveProblem> last_solve_;  ///< the last solve's problem (covariance)
+  /// The right camera's correction block (b, s) (StereoCalibOptions). On the heap: the
+  /// marginalisation prior refers to it by address. Survives re-initialisations.
+  std::unique_ptr<std::array<double, 2>> right_correction_ =
+      std::make_unique<std::array<double, 2>>();
   /// The pose covariance (world convention) a keyframe's window solve gave it: the error of the
   /// structure a later local step holds fixed (covariance.local_step composed).
   struct CovarianceAnchor {

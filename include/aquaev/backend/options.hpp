@@ -313,6 +313,43 @@ struct ZuptOptions {
   friend bool operator==(const ZuptOptions&, const ZuptOptions&) = default;
 };
 
+/// Online refinement of the right camera against the left (docs/backend.md, "Stereo
+/// calibration"). A principal-point error between the cameras (cx) shifts every disparity by the
+/// same amount (2 px at f = 300 px and a 0.12 m baseline is a 10 % depth error at 1.5 m); a focal
+/// length error of one camera scales its coordinates (1 % is 1.7 px at the image edge). The
+/// window solve estimates both as parameters of every right-camera factor: the right observation
+/// is modelled as (1 + s) x the projection + (b, 0) on the right camera's normalized plane. They
+/// are kept through the marginalisation, the depth seeds use them, and they survive
+/// re-initialisations. The vertical offset is the front end's (frontend.stereo.epipolar_offset).
+struct StereoCalibOptions {
+  bool enabled = true;
+  /// Also without the IMU. The scale s shows without it (a disparity error growing across the
+  /// image is no depth scale); the offset b trades off against the metric scale there.
+  bool without_imu = true;
+  /// Estimate b (false: b stays 0). Off by default: with little acceleration to fix the metric
+  /// scale b trades off against it and ran to its bound on slow randomised sequences
+  /// (docs/backend.md, "Stereo calibration").
+  bool offset = false;
+  double offset_sigma_px = 2.0;  ///< prior N(0, sigma) on b [px of the right camera]
+  double max_offset_px = 8.0;    ///< b is bounded to +-max_offset_px [px]
+  bool scale = true;             ///< estimate s (false: s stays 0)
+  double scale_sigma = 0.01;     ///< prior N(0, sigma) on s
+  double max_scale = 0.04;       ///< s is bounded to +-max_scale
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled);
+    v("without_imu", without_imu);
+    v("offset", offset);
+    v("offset_sigma_px", offset_sigma_px, params::positive());
+    v("max_offset_px", max_offset_px, params::positive());
+    v("scale", scale);
+    v("scale_sigma", scale_sigma, params::positive());
+    v("max_scale", max_scale, params::positive());
+  }
+  friend bool operator==(const StereoCalibOptions&, const StereoCalibOptions&) = default;
+};
+
 /// Everything the back end reads (configuration section `backend`).
 struct BackendOptions {
   bool use_imu = true;  ///< false: stereo events only (constant-velocity/PnP prediction)
@@ -324,6 +361,7 @@ struct BackendOptions {
   FailureOptions failure;
   CovarianceOptions covariance;
   ZuptOptions zupt;
+  StereoCalibOptions stereo_calib;
 
   template <class V>
   void visit(V& v) {
@@ -336,6 +374,7 @@ struct BackendOptions {
     v.section("failure", failure);
     v.section("covariance", covariance);
     v.section("zupt", zupt);
+    v.section("stereo_calib", stereo_calib);
   }
   friend bool operator==(const BackendOptions&, const BackendOptions&) = default;
 };

@@ -32,8 +32,11 @@ struct StereoPoint {
 /// Triangulates one stereo observation (Eq. 20 with P_l = [I|0], P_r = T_cr_cl) and applies the
 /// depth gate [z_min, z_max] (left and right camera z) and the reprojection gate (pixels, through
 /// the camera models). Nothing when the observation has no right match or a gate fails.
-std::optional<StereoPoint> triangulate_stereo(const StereoRig& rig, const FeatureObservation& obs,
-                                              const TriangulationOptions& options);
+/// `right_correction` (b, s): the back end's estimate of the right camera's correction
+/// (StereoCalibOptions); the right observation is taken as (xn_right - (b, 0)) / (1 + s).
+std::optional<StereoPoint> triangulate_stereo(
+    const StereoRig& rig, const FeatureObservation& obs, const TriangulationOptions& options,
+    const Eigen::Vector2d& right_correction = Eigen::Vector2d::Zero());
 
 /// The observation that seeds a track's depth.
 struct DepthSeed {
@@ -45,8 +48,9 @@ struct DepthSeed {
 /// observations in the window, oldest first. kLatestFirst walks newest -> oldest and returns the
 /// first that triangulates inside the gates; kFirstOnly (ESIO) only tries the track's very first
 /// observation (history[0] with age 0).
-std::optional<DepthSeed> seed_depth(const StereoRig& rig,
-                                    std::span<const FeatureObservation* const> history,
-                                    const TriangulationOptions& options);
+std::optional<DepthSeed> seed_depth(
+    const StereoRig& rig, std::span<const FeatureObservation* const> history,
+    const TriangulationOptions& options,
+    const Eigen::Vector2d& right_correction = Eigen::Vector2d::Zero());
 
 }  // namespace aquaev::backend

@@ -2,6 +2,7 @@
 // trajectory over a textured floor, plus exact IMU samples.
 #include <cstdio>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -27,6 +28,8 @@ struct RunSummary {
   double max_solve_ms = 0.0;
   int reinit = 0;
   long triangulated_sum = 0;
+  double stereo_offset_px = 0.0;  ///< of the last frame
+  double stereo_scale = 0.0;
   std::vector<Eigen::Isometry3d> poses;
 };
 
@@ -42,6 +45,8 @@ RunSummary run(const StereoRig& rig, const test::SimData& d, BackendOptions opt)
     s.tracking += r.state == TrackingState::kTracking ? 1 : 0;
     s.triangulated_sum += r.triangulated;
     s.reinit = r.reinitialisations;
+    s.stereo_offset_px = r.stereo_offset_px;
+    s.stereo_scale = r.stereo_scale;
     if (!r.pose_valid) continue;
     ++s.valid;
     s.poses.push_back(r.T_w_b);
@@ -387,4 +392,106 @@ TEST(test_backend_estimator, ZeroVelocityPriorHoldsThePoseThroughAStop) {
         keep, on.drift, on.mean_speed, on.stationary, off.drift, off.mean_speed,
         unknown.stationary);
   }
+}
+
+namespace {
+/// The right observations as a right camera sees them whose calibration is off: shifted by b
+/// and scaled by 1 + s on its normalized plane (a principal-point and a focal-length error).
+void miscalibrate_right(const StereoRig& rig, test::SimData& d, double b, double s) {
+  for (auto& f : d.frames) {
+    for (auto& o : f.features) {
+      if (!o.xn_right) continue;
+      const Eigen::Vector2d xn = (1.0 + s) * *o.xn_right + Eigen::Vector2d(b, 0.0);
+      Eigen::Vector2d uv;
+      if (!rig.right->project(Eigen::Vector3d(xn.x(), xn.y(), 1.0), uv)) {
+        o.xn_right.reset();
+        o.uv_right.reset();
+        continue;
+      }
+      o.xn_right = xn;
+      o.uv_right = uv;
+    }
+  }
+}
+/// The same data with the right-camera correction (options `on`) and without it.
+struct Compared {
+  RunSummary on, off;
+};
+Compared with_and_without_correction(const StereoRig& rig, const test::SimData& d,
+                                     const BackendOptions& on, const std::string& name) {
+  BackendOptions off = on;
+  off.stereo_calib.enabled = false;
+  Compared c{run(rig, d, on), run(rig, d, off)};
+  print((name + ", corrected").c_str(), c.on, d.frames.size());
+  print((name + ", as given").c_str(), c.off, d.frames.size());
+  return c;
+}
+}  // namespace
+
+TEST(test_backend_estimator, EstimatesTheRightCameraScaleWithTheImu) {
+  // A 0.8 % focal-length error of the right camera: the window solve recovers it (defaults) and
+  // the trajectory is better than with the calibration taken as it is.
+  const StereoRig rig = test::make_rig();
+  test::SimOptions so;
+  so.duration_s = 10.0;
+  test::SimData d = test::simulate(rig, so);
+  const double s = 0.008;
+  miscalibrate_right(rig, d, 0.0, s);
+  BackendOptions on;
+  on.use_imu = true;
+  const auto [r_on, r_off] = with_and_without_correction(rig, d, on, "right scale");
+  std::printf("estimated scale %.5f (true %.5f)\n", r_on.stereo_scale, s);
+  EXPECT_EQ(r_on.reinit, 0);
+  EXPECT_NEAR(r_on.stereo_scale, s, 0.002);
+  EXPECT_EQ(r_on.stereo_offset_px, 0.0);  // not estimated by default
+  EXPECT_EQ(r_off.stereo_scale, 0.0);
+  EXPECT_LT(r_on.ate_rmse, 0.7 * r_off.ate_rmse);
+  // Stereo only (stereo_calib.without_imu): the scale shows without the IMU too.
+  on.use_imu = false;
+  const auto [r_stereo, r_stereo_off] =
+      with_and_without_correction(rig, d, on, "stereo only, right scale");
+  std::printf("stereo only: estimated scale %.5f (true %.5f)\n", r_stereo.stereo_scale, s);
+  EXPECT_NEAR(r_stereo.stereo_scale, s, 0.002);
+  EXPECT_LT(r_stereo.ate_rmse, r_stereo_off.ate_rmse);
+}
+
+TEST(test_backend_estimator, EstimatesTheRightCameraOffsetWhenAskedTo) {
+  // A 2.5 px principal-point error and a 0.8 % focal-length error of the right camera, with the
+  // offset estimate switched on (stereo_calib.offset): both recovered on this well-excited run.
+  const StereoRig rig = test::make_rig();
+  test::SimOptions so;
+  so.duration_s = 10.0;
+  test::SimData d = test::simulate(rig, so);
+  const double b_px = 2.5, s = 0.008;
+  miscalibrate_right(rig, d, b_px / rig.right->fx(), s);
+  BackendOptions on;
+  on.use_imu = true;
+  on.stereo_calib.offset = true;
+  const auto [r_on, r_off] = with_and_without_correction(rig, d, on, "right offset and scale");
+  std::printf("estimated offset %.3f px (true %.3f), scale %.5f (true %.5f)\n",
+              r_on.stereo_offset_px, b_px, r_on.stereo_scale, s);
+  EXPECT_EQ(r_on.reinit, 0);
+  EXPECT_NEAR(r_on.stereo_offset_px, b_px, 0.5);
+  EXPECT_NEAR(r_on.stereo_scale, s, 0.003);
+  EXPECT_LT(r_on.ate_rmse, 0.7 * r_off.ate_rmse);
+}
+
+TEST(test_backend_estimator, RightCameraCorrectionStaysNearZeroOnAnExactCalibration) {
+  const StereoRig rig = test::make_rig();
+  const test::SimData d = test::simulate(rig, test::SimOptions{});
+  BackendOptions on;
+  on.use_imu = true;
+  const auto [r_on, r_off] = with_and_without_correction(rig, d, on, "exact");
+  std::printf("estimated offset %.3f px, scale %.5f (both 0 in truth)\n", r_on.stereo_offset_px,
+              r_on.stereo_scale);
+  EXPECT_LT(std::abs(r_on.stereo_offset_px), 0.3);
+  EXPECT_LT(std::abs(r_on.stereo_scale), 0.001);
+  EXPECT_LT(r_on.ate_rmse, 1.1 * r_off.ate_rmse + 0.0005);
+  // Without the IMU (stereo_calib.without_imu) likewise.
+  on.use_imu = false;
+  const auto [r_stereo, r_stereo_off] =
+      with_and_without_correction(rig, d, on, "exact, stereo only");
+  EXPECT_LT(std::abs(r_stereo.stereo_scale), 0.001);
+  EXPECT_EQ(r_stereo.stereo_offset_px, 0.0);
+  EXPECT_LT(r_stereo.ate_rmse, 1.1 * r_stereo_off.ate_rmse + 0.0005);
 }

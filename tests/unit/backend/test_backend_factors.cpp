@@ -114,6 +114,47 @@ TEST(test_backend_factors, StereoAnchorJacobianMatchesNumerical) {
   check_jacobians(f, {{0.5}}, 1e-5);
 }
 
+TEST(test_backend_factors, RightCorrectionJacobiansMatchNumerical) {
+  const StereoRig rig = test::make_rig();
+  const auto Pi = pose({0.1, -0.2, 0.3}, rot(0.1, 0.2, -0.3));
+  const auto Pj = pose({0.3, -0.1, 0.25}, rot(0.15, 0.1, -0.2));
+  const Eigen::Vector2d obs(0.12, -0.03);
+  for (const std::vector<double>& c : {std::vector<double>{0.0, 0.0}, {0.008, -0.012}}) {
+    RightReprojectionFactor f(std::make_unique<ReprojectionFactor>(Eigen::Vector2d(0.1, -0.05), obs,
+                                                                   rig.T_b_cl, rig.T_b_cr(), 260.0),
+                              obs, 260.0);
+    check_jacobians(f, {Pi, Pj, {0.4}, c}, 1e-5);
+    RightAnchorFactor a(
+        std::make_unique<StereoAnchorFactor>(Eigen::Vector2d(0.1, -0.05),
+                                             Eigen::Vector2d(0.06, -0.04), rig.T_cr_cl, 260.0),
+        Eigen::Vector2d(0.06, -0.04), 260.0);
+    check_jacobians(a, {{0.5}, c}, 1e-5);
+  }
+}
+
+TEST(test_backend_factors, RightCorrectionModelsAShiftedAndScaledObservation) {
+  // A right camera whose observations sit (1 + s) pi + (b, 0): with that c the residual is zero.
+  const StereoRig rig = test::make_rig();
+  const Eigen::Vector3d p_cl(0.3, -0.2, 2.5);
+  const Eigen::Vector3d p_cr = rig.T_cr_cl * p_cl;
+  const double b = 0.007, s = 0.009;
+  const Eigen::Vector2d obs = (1.0 + s) * p_cr.head<2>() / p_cr.z() + Eigen::Vector2d(b, 0.0);
+  RightAnchorFactor f(
+      std::make_unique<StereoAnchorFactor>(p_cl.head<2>() / p_cl.z(), obs, rig.T_cr_cl, 260.0), obs,
+      260.0);
+  const double rho = 1.0 / p_cl.z();
+  const double c[2] = {b, s};
+  const double* params[2] = {&rho, c};
+  double r[2];
+  ASSERT_TRUE(f.Evaluate(params, r, nullptr));
+  EXPECT_NEAR(r[0], 0.0, 1e-9);
+  EXPECT_NEAR(r[1], 0.0, 1e-9);
+  const double zero[2] = {0.0, 0.0};
+  const double* uncorrected[2] = {&rho, zero};
+  ASSERT_TRUE(f.Evaluate(uncorrected, r, nullptr));
+  EXPECT_GT(std::abs(r[0]), 260.0 * b * 0.5);  // without the correction the offset shows
+}
+
 TEST(test_backend_factors, ImuJacobiansMatchNumerical) {
   const test::Trajectory tr;
   ImuNoise noise;

@@ -127,3 +127,27 @@ TEST(test_backend_triangulation, LatestFirstRecoversTrackWhoseFirstMatchFailed) 
   EXPECT_FALSE(seed_depth(rig, tail, first));
   EXPECT_TRUE(seed_depth(rig, tail, latest));
 }
+
+TEST(test_backend_triangulation, RightCorrectionUndoesAShiftedAndScaledRightCamera) {
+  // The right observation as a right camera with an offset b and a scale s sees it: without the
+  // correction the depth is off by several per cent, with it exact.
+  const StereoRig rig = test::make_rig();
+  std::mt19937 rng(3);
+  const Eigen::Vector3d p_cl(0.25, -0.15, 1.8);
+  FeatureObservation o = observe(rig, p_cl, 0.0, rng);
+  const double b = 0.01, s = 0.008;
+  const Eigen::Vector2d xn = (1.0 + s) * *o.xn_right + Eigen::Vector2d(b, 0.0);
+  Eigen::Vector2d uv;
+  ASSERT_TRUE(rig.right->project(Eigen::Vector3d(xn.x(), xn.y(), 1.0), uv));
+  o.xn_right = xn;
+  o.uv_right = uv;
+  TriangulationOptions opt;
+  opt.max_reproj_px = 1.0;
+  const auto raw = triangulate_stereo(rig, o, opt);
+  ASSERT_TRUE(raw);
+  EXPECT_GT(std::abs(raw->p_cl.z() - p_cl.z()), 0.03 * p_cl.z());
+  const auto fixed = triangulate_stereo(rig, o, opt, Eigen::Vector2d(b, s));
+  ASSERT_TRUE(fixed);
+  EXPECT_NEAR((fixed->p_cl - p_cl).norm(), 0.0, 1e-9);
+  EXPECT_LT(fixed->reproj_px, 1e-6);
+}
