@@ -78,6 +78,13 @@ void run(const RunArgs& a) {
   } else if (!a.gt.empty()) {
     std::cout << "ATE: not computed (fewer than 3 estimated poses matched the ground truth)\n";
   }
+  if (s.stereo_scale != 0.0 || s.stereo_offset_px != 0.0) {
+    // The run's own estimate of the calibration error (docs/calibration.md).
+    std::cout << fmt::format(
+        "right camera against the calibration: scale {:+.2f} %, horizontal offset {:+.2f} px "
+        "(backend.stereo_calib)\n",
+        100.0 * s.stereo_scale, s.stereo_offset_px);
+  }
   std::cout << fmt::format(
       "outputs: {0}/trajectory.tum {0}/diagnostics.csv {0}/map.ply "
       "{0}/summary.json\n",

@@ -103,7 +103,9 @@ nlohmann::json RunSummary::to_json() const {
                    {"realtime_factor", realtime_factor},
                    {"reinitialisations", reinitialisations},
                    {"map_points", map_points},
-                   {"map_points_dropped", map_points_dropped}};
+                   {"map_points_dropped", map_points_dropped},
+                   {"stereo_scale", stereo_scale},
+                   {"stereo_offset_px", stereo_offset_px}};
   if (ate_rmse_m) j["ate_rmse_m"] = *ate_rmse_m;
   if (ate_std_m) j["ate_std_m"] = *ate_std_m;
   if (path_length_m) j["gt_path_length_m"] = *path_length_m;
@@ -154,6 +156,8 @@ void RunRecorder::add(const FrameOutput& frame, double processing_s,
   summary_.tracked_frames += frame.tracked ? 1 : 0;
   summary_.processing_s += processing_s;
   summary_.reinitialisations = frame.backend.reinitialisations;
+  summary_.stereo_scale = frame.backend.stereo_scale;
+  summary_.stereo_offset_px = frame.backend.stereo_offset_px;
   if (auto p = frame_pose(frame)) estimate_.push_back(*p);
   diagnostics_ << diagnostics_row(frame);
   for (double v : extra) diagnostics_ << fmt::format(",{:.6g}", v);

@@ -50,6 +50,10 @@ struct RunSummary {
   /// estimated poses; a gap longer than kCoverageMaxGapS between two poses is not covered.
   std::optional<double> coverage;
   static constexpr double kCoverageMaxGapS = 0.5;
+  /// The back end's estimate of the right camera's correction at the last frame
+  /// (backend.stereo_calib): scale s (a focal-length error relative to the left) and offset [px].
+  double stereo_scale = 0.0;
+  double stereo_offset_px = 0.0;
   nlohmann::json to_json() const;
 };
 

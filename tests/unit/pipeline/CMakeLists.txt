@@ -3,3 +3,5 @@ aquaev_add_test(test_pipeline_live SOURCES test_pipeline_live.cpp
   DEPS aquaev::pipeline_live aquaev::representation aquaev::io)
 # The bounded store of landmarks that left the estimator's window (issue #16).
 aquaev_add_test(test_pipeline_map_archive SOURCES test_map_archive.cpp DEPS aquaev::pipeline)
+# summary.json: the keys a run writes.
+aquaev_add_test(test_pipeline_run_summary SOURCES test_run_summary.cpp DEPS aquaev::pipeline_run)
