@@ -277,7 +277,7 @@ DatasetInfo write_dataset(Simulator& sim, const fs::path& out_dir, const WriteOp
   j["start_hover_s"] = sim.trajectory().start_hover_s();
   j["stop_ramp_s"] = sim.trajectory().ramp_s();
   nlohmann::ordered_json stops = nlohmann::ordered_json::array();
-  for (const auto& st : sim.trajectory().stops()) stops.push_back({st.t_stop, st.t_go});
+  for (const auto& stop : sim.trajectory().stops()) stops.push_back({stop.t_stop, stop.t_go});
   j["stops_s"] = stops;
   j["hot_pixels"] = {sim.event_camera(kLeft).hot_pixels().size(),
                      sim.event_camera(kRight).hot_pixels().size()};
