@@ -135,7 +135,8 @@ bool Estimator::correction_used() const {
 }
 
 bool Estimator::correction_estimated() const {
-  return correction_used() && (imu_active_ || opt_.stereo_calib.without_imu);
+  const auto& o = opt_.stereo_calib;
+  return correction_used() && (o.offset || o.scale) && (imu_active_ || o.without_imu);
 }
 
 bool Estimator::correction_in_factors() const {

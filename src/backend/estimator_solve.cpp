@@ -6,6 +6,7 @@
 #include <functional>
 #include <set>
 
+#include <ceres/normal_prior.h>
 #include <fmt/format.h>
 
 #include "aquaev/backend/estimator.hpp"
@@ -36,15 +37,18 @@ void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out) cons
     double* pf = f->pose;
     if (f->id == a->id) {
       if (o.xn_right) {
-        auto anchor =
-            std::make_unique<StereoAnchorFactor>(l.bearing, *o.xn_right, rig_.T_cr_cl, wr);
         if (corr) {
-          out.push_back({std::make_unique<RightAnchorFactor>(std::move(anchor), *o.xn_right, wr),
+          out.push_back({std::make_unique<RightAnchorFactor>(*o.xn_right, wr, l.bearing,
+                                                             *o.xn_right, rig_.T_cr_cl, wr),
                          {&l.rho, corr},
                          l.id,
                          f->id});
         } else {
-          out.push_back({std::move(anchor), {&l.rho}, l.id, f->id});
+          out.push_back(
+              {std::make_unique<StereoAnchorFactor>(l.bearing, *o.xn_right, rig_.T_cr_cl, wr),
+               {&l.rho},
+               l.id,
+               f->id});
         }
       }
       continue;
@@ -55,15 +59,18 @@ void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out) cons
          l.id,
          f->id});
     if (o.xn_right) {
-      auto right =
-          std::make_unique<ReprojectionFactor>(l.bearing, *o.xn_right, rig_.T_b_cl, T_b_cr, wr);
       if (corr) {
-        out.push_back({std::make_unique<RightReprojectionFactor>(std::move(right), *o.xn_right, wr),
+        out.push_back({std::make_unique<RightReprojectionFactor>(
+                           *o.xn_right, wr, l.bearing, *o.xn_right, rig_.T_b_cl, T_b_cr, wr),
                        {pa, pf, &l.rho, corr},
                        l.id,
                        f->id});
       } else {
-        out.push_back({std::move(right), {pa, pf, &l.rho}, l.id, f->id});
+        out.push_back(
+            {std::make_unique<ReprojectionFactor>(l.bearing, *o.xn_right, rig_.T_b_cl, T_b_cr, wr),
+             {pa, pf, &l.rho},
+             l.id,
+             f->id});
       }
     }
   }
@@ -140,7 +147,7 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
     // local steps; added before the marginalisation prior, which may refer to it.
     const auto& o = opt_.stereo_calib;
     problem.AddParameterBlock(c, 2);
-    if (motion_only || !correction_estimated() || (!o.offset && !o.scale)) {
+    if (motion_only || !correction_estimated()) {
       problem.SetParameterBlockConstant(c);
     } else {
       if (!o.offset || !o.scale) {  // hold the entry that is not estimated
@@ -153,8 +160,9 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
       problem.SetParameterUpperBound(c, 0, o.max_offset_px / fx);
       problem.SetParameterLowerBound(c, 1, -o.max_scale);
       problem.SetParameterUpperBound(c, 1, o.max_scale);
-      owned.push_back(std::make_unique<DiagonalPrior2Factor>(
-          Eigen::Vector2d::Zero(), Eigen::Vector2d(o.offset_sigma_px / fx, o.scale_sigma)));
+      const Eigen::Vector2d w(fx / o.offset_sigma_px, 1.0 / o.scale_sigma);  // prior N(0, sigma)
+      const ceres::Matrix A = w.asDiagonal();
+      owned.push_back(std::make_unique<ceres::NormalPrior>(A, ceres::Vector::Zero(2)));
       problem.AddResidualBlock(owned.back().get(), nullptr, c);
     }
   }

@@ -73,7 +73,8 @@ struct Estimator::VisualFactor {
 /// (it points into window frames and landmarks: freed before either changes).
 struct Estimator::SolveProblem {
   PoseManifold manifold;
-  std::unique_ptr<ceres::Manifold> correction_manifold;  ///< holds s when it is not estimated
+  /// Holds the entry of the right-camera correction that is not estimated (StereoCalibOptions).
+  std::unique_ptr<ceres::Manifold> correction_manifold;
   std::unique_ptr<ceres::LossFunction> loss;
   std::vector<std::unique_ptr<ceres::CostFunction>> owned;
   std::vector<VisualFactor> vis;

@@ -79,15 +79,17 @@ class StereoAnchorFactor final : public ceres::SizedCostFunction<2, 1> {
 /// 2: the observation is modelled as (1 + s) * pi + (b, 0) on the right camera's normalized plane
 /// instead of pi. With the base residual r0 = w (pi - obs): r = (1 + s) r0 + w (s obs + (b, 0)),
 /// the base Jacobians scale by (1 + s), d r / d b = (w, 0) and d r / d s = w pi = r0 + w obs.
-/// Blocks: Base's, then c.
+/// Blocks: Base's, then c. The base factor is built in place from `args` (its constructor's
+/// arguments: the same observation and weight).
 template <class Base, int... BaseBlocks>
 class RightCorrectionFactor final : public ceres::SizedCostFunction<2, BaseBlocks..., 2> {
  public:
-  RightCorrectionFactor(std::unique_ptr<Base> base, const Eigen::Vector2d& xn_obs, double sqrt_info)
-      : base_(std::move(base)), obs_(xn_obs), w_(sqrt_info) {}
+  template <class... Args>
+  RightCorrectionFactor(const Eigen::Vector2d& xn_obs, double sqrt_info, Args&&... args)
+      : base_(std::forward<Args>(args)...), obs_(xn_obs), w_(sqrt_info) {}
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    if (!base_->Evaluate(parameters, residuals, jacobians)) return false;
+    if (!base_.Evaluate(parameters, residuals, jacobians)) return false;
     constexpr std::size_t kC = sizeof...(BaseBlocks);
     constexpr int kSizes[] = {BaseBlocks...};
     const double b = parameters[kC][0], s = parameters[kC][1];
@@ -110,34 +112,12 @@ class RightCorrectionFactor final : public ceres::SizedCostFunction<2, BaseBlock
   }
 
  private:
-  std::unique_ptr<Base> base_;
+  Base base_;
   Eigen::Vector2d obs_;
   double w_;
 };
 using RightReprojectionFactor = RightCorrectionFactor<ReprojectionFactor, 7, 7, 1>;
 using RightAnchorFactor = RightCorrectionFactor<StereoAnchorFactor, 1>;
-
-/// Independent Gaussian priors on the entries of a block of size 2: residual (x - x0) / sigma.
-class DiagonalPrior2Factor final : public ceres::SizedCostFunction<2, 2> {
- public:
-  DiagonalPrior2Factor(const Eigen::Vector2d& x0, const Eigen::Vector2d& sigma)
-      : x0_(x0), w_(sigma.cwiseInverse()) {}
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override {
-    residuals[0] = w_.x() * (parameters[0][0] - x0_.x());
-    residuals[1] = w_.y() * (parameters[0][1] - x0_.y());
-    if (jacobians && jacobians[0]) {
-      jacobians[0][0] = w_.x();
-      jacobians[0][1] = 0.0;
-      jacobians[0][2] = 0.0;
-      jacobians[0][3] = w_.y();
-    }
-    return true;
-  }
-
- private:
-  Eigen::Vector2d x0_, w_;
-};
 
 /// IMU pre-integration factor between frames i and j. Residual (15) [p, theta, v, ba, bg] whitened
 /// by the pre-integration covariance. Blocks: pose_i, speed_bias_i, pose_j, speed_bias_j.

@@ -120,14 +120,11 @@ TEST(test_backend_factors, RightCorrectionJacobiansMatchNumerical) {
   const auto Pj = pose({0.3, -0.1, 0.25}, rot(0.15, 0.1, -0.2));
   const Eigen::Vector2d obs(0.12, -0.03);
   for (const std::vector<double>& c : {std::vector<double>{0.0, 0.0}, {0.008, -0.012}}) {
-    RightReprojectionFactor f(std::make_unique<ReprojectionFactor>(Eigen::Vector2d(0.1, -0.05), obs,
-                                                                   rig.T_b_cl, rig.T_b_cr(), 260.0),
-                              obs, 260.0);
+    RightReprojectionFactor f(obs, 260.0, Eigen::Vector2d(0.1, -0.05), obs, rig.T_b_cl,
+                              rig.T_b_cr(), 260.0);
     check_jacobians(f, {Pi, Pj, {0.4}, c}, 1e-5);
-    RightAnchorFactor a(
-        std::make_unique<StereoAnchorFactor>(Eigen::Vector2d(0.1, -0.05),
-                                             Eigen::Vector2d(0.06, -0.04), rig.T_cr_cl, 260.0),
-        Eigen::Vector2d(0.06, -0.04), 260.0);
+    RightAnchorFactor a(Eigen::Vector2d(0.06, -0.04), 260.0, Eigen::Vector2d(0.1, -0.05),
+                        Eigen::Vector2d(0.06, -0.04), rig.T_cr_cl, 260.0);
     check_jacobians(a, {{0.5}, c}, 1e-5);
   }
 }
@@ -139,9 +136,8 @@ TEST(test_backend_factors, RightCorrectionModelsAShiftedAndScaledObservation) {
   const Eigen::Vector3d p_cr = rig.T_cr_cl * p_cl;
   const double b = 0.007, s = 0.009;
   const Eigen::Vector2d obs = (1.0 + s) * p_cr.head<2>() / p_cr.z() + Eigen::Vector2d(b, 0.0);
-  RightAnchorFactor f(
-      std::make_unique<StereoAnchorFactor>(p_cl.head<2>() / p_cl.z(), obs, rig.T_cr_cl, 260.0), obs,
-      260.0);
+  RightAnchorFactor f(obs, 260.0, Eigen::Vector2d(p_cl.head<2>() / p_cl.z()), obs, rig.T_cr_cl,
+                      260.0);
   const double rho = 1.0 / p_cl.z();
   const double c[2] = {b, s};
   const double* params[2] = {&rho, c};
