@@ -22,7 +22,8 @@ namespace aquaev::backend {
 
 // ---- visual factors
 // ------------------------------------------------------------------------------
-void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out) const {
+void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out,
+                               const double* only_pose) const {
   const Frame* a = frame_by_id(l.anchor);
   if (!a) return;
   const double w = rig_.left->fx() / opt_.solver.pixel_sigma;
@@ -36,7 +37,7 @@ void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out) cons
     const FeatureObservation& o = it->second;
     double* pf = f->pose;
     if (f->id == a->id) {
-      if (o.xn_right) {
+      if (o.xn_right && !only_pose) {
         if (corr) {
           out.push_back({std::make_unique<RightAnchorFactor>(*o.xn_right, wr, l.bearing,
                                                              *o.xn_right, rig_.T_cr_cl, wr),
@@ -53,6 +54,7 @@ void Estimator::visual_factors(Landmark& l, std::vector<VisualFactor>& out) cons
       }
       continue;
     }
+    if (only_pose && only_pose != pa && only_pose != pf) continue;
     out.push_back(
         {std::make_unique<ReprojectionFactor>(l.bearing, o.xn_left, rig_.T_b_cl, rig_.T_b_cl, w),
          {pa, pf, &l.rho},
@@ -216,33 +218,40 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
     }
   }
   // Landmarks: usable ones, most observed first, capped.
-  std::vector<Landmark*> lms;
-  for (auto& [id, l] : landmarks_) {
-    if (landmark_usable(l)) lms.push_back(&l);
-  }
   // Landmarks seen in the newest frame first (they constrain the pose being estimated), then the
   // most observed.
   const Frame& newest = *window_.back();
-  std::stable_sort(lms.begin(), lms.end(), [&newest](const Landmark* a, const Landmark* b) {
-    const bool na = newest.obs.count(a->id) > 0, nb = newest.obs.count(b->id) > 0;
-    if (na != nb) return na;
-    return a->total_obs > b->total_obs;
-  });
-  if (static_cast<int>(lms.size()) > opt_.window.max_landmarks) {
-    lms.resize(static_cast<std::size_t>(opt_.window.max_landmarks));
+  struct Candidate {
+    Landmark* l;
+    bool in_newest;
+  };
+  std::vector<Candidate> candidates;
+  {
+    const auto counts = observation_counts();
+    std::size_t k = 0;
+    for (auto& [id, l] : landmarks_) {
+      if (landmark_usable(l, counts[k++])) candidates.push_back({&l, newest.obs.count(id) > 0});
+    }
   }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) {
+                     if (a.in_newest != b.in_newest) return a.in_newest;
+                     return a.l->total_obs > b.l->total_obs;
+                   });
+  if (static_cast<int>(candidates.size()) > opt_.window.max_landmarks) {
+    candidates.resize(static_cast<std::size_t>(opt_.window.max_landmarks));
+  }
+  std::vector<Landmark*> lms;
+  lms.reserve(candidates.size());
+  for (const Candidate& cand : candidates) lms.push_back(cand.l);
   std::vector<VisualFactor>& vis = sp.vis;
-  for (Landmark* l : lms) {
-    if (motion_only && !newest.obs.count(l->id)) continue;
-    problem.AddParameterBlock(&l->rho, 1);
-    problem.SetParameterLowerBound(&l->rho, 0, 1.0 / (4.0 * opt_.triangulation.z_max_m));
-    if (motion_only) problem.SetParameterBlockConstant(&l->rho);
-    visual_factors(*l, vis);
-  }
-  if (motion_only) {  // keep the factors that see the newest frame
-    std::erase_if(vis, [&](const VisualFactor& v) {
-      return std::find(v.blocks.begin(), v.blocks.end(), newest_frame.pose) == v.blocks.end();
-    });
+  for (const Candidate& cand : candidates) {
+    if (motion_only && !cand.in_newest) continue;
+    problem.AddParameterBlock(&cand.l->rho, 1);
+    problem.SetParameterLowerBound(&cand.l->rho, 0, 1.0 / (4.0 * opt_.triangulation.z_max_m));
+    if (motion_only) problem.SetParameterBlockConstant(&cand.l->rho);
+    // The local step keeps only the factors that see the newest frame.
+    visual_factors(*cand.l, vis, motion_only ? newest_frame.pose : nullptr);
   }
   for (auto& v : vis) problem.AddResidualBlock(v.cost.get(), loss.get(), v.blocks);
   res.landmarks_in_solve = static_cast<int>(lms.size());

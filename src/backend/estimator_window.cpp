@@ -90,6 +90,28 @@ bool Estimator::landmark_usable(const Landmark& l) const {
   return n >= opt_.window.min_observations;
 }
 
+std::vector<int> Estimator::observation_counts() const {
+  // landmarks_ and every frame's observations are sorted by id: one merge per frame over the ids.
+  std::vector<std::uint64_t> ids;
+  ids.reserve(landmarks_.size());
+  for (const auto& entry : landmarks_) ids.push_back(entry.first);
+  std::vector<int> counts(ids.size(), 0);
+  for (const auto& f : window_) {
+    auto at = ids.begin();
+    for (const auto& [id, o] : f->obs) {
+      at = std::lower_bound(at, ids.end(), id);
+      if (at == ids.end()) break;
+      if (*at == id) counts[static_cast<std::size_t>(at - ids.begin())] += o.xn_right ? 2 : 1;
+    }
+  }
+  return counts;
+}
+
+bool Estimator::landmark_usable(const Landmark& l, int observations) const {
+  return l.has_depth && l.rho > 0.0 && frame_by_id(l.anchor) &&
+         observations >= opt_.window.min_observations;
+}
+
 // ---- window maintenance
 // --------------------------------------------------------------------------
 void Estimator::marginalize_oldest() {
@@ -209,10 +231,10 @@ void Estimator::reanchor_or_remove(std::uint64_t removed_id, std::size_t removed
 }
 
 void Estimator::remove_unobserved() {
-  for (auto it = landmarks_.begin(); it != landmarks_.end();) {
-    bool seen = false;
-    for (const auto& f : window_) seen = seen || f->obs.count(it->first) > 0;
-    if (seen) {
+  const auto counts = observation_counts();
+  std::size_t k = 0;
+  for (auto it = landmarks_.begin(); it != landmarks_.end(); ++k) {
+    if (counts[k] > 0) {
       ++it;
       continue;
     }

@@ -204,7 +204,10 @@ class Estimator {
   bool align_imu();
   Failure check_failure(const FrameResult& res, const Frame& prev, const Frame& cur);
   struct VisualFactor;
-  void visual_factors(Landmark& l, std::vector<VisualFactor>& out) const;
+  /// The landmark's factors in the window; with only_pose, only those whose blocks include it
+  /// (the local step's), in the same order.
+  void visual_factors(Landmark& l, std::vector<VisualFactor>& out,
+                      const double* only_pose = nullptr) const;
   [[nodiscard]] std::unique_ptr<ceres::LossFunction> make_loss() const;
   /// One gauge factor and the parameter blocks it touches.
   struct GaugeFactor {
@@ -221,6 +224,12 @@ class Estimator {
   void reanchor_or_remove(std::uint64_t removed_frame_id, std::size_t removed_index);
   void reset_after_failure(const Failure& failure);
   [[nodiscard]] bool landmark_usable(const Landmark& l) const;
+  /// Observations in the window of each landmark, in the order of landmarks_ (a right match
+  /// counts twice, as in landmark_usable): one merge per frame instead of one lookup per
+  /// landmark and frame.
+  [[nodiscard]] std::vector<int> observation_counts() const;
+  /// landmark_usable with the landmark's count from observation_counts().
+  [[nodiscard]] bool landmark_usable(const Landmark& l, int observations) const;
   [[nodiscard]] Eigen::Vector3d landmark_world(const Landmark& l) const;
   [[nodiscard]] const Frame* frame_by_id(std::uint64_t id) const;
   [[nodiscard]] std::size_t index_of(std::uint64_t id) const;
