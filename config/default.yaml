@@ -211,6 +211,8 @@ backend:
 pipeline:
   serial: false
   min_events_per_frame: 200
+  frame_min_flow_px: 3.0
+  frame_max_interval_s: 0.1
   adaptive_tau: true
   metric_every_frame: true
   bayes_opt_on_reinit: true

@@ -210,7 +210,8 @@ void LiveSession::frame_done(std::int64_t publish_ns) {
     if (publish_ns != 0) m.latency_ms.add(latency);
   }
   const bool has_pose = m.current_out.tracked && m.current_out.backend.pose_valid;
-  if (has_pose || m.frames_after_init > 0) ++m.frames_after_init;
+  // Tracked frames only: the packets the frame rate skips (pipeline.frame_min_flow_px) are none.
+  if (m.current_out.tracked && (has_pose || m.frames_after_init > 0)) ++m.frames_after_init;
   if (m.recorder) {
     const double extra[] = {m.current_lag_ms, latency, static_cast<double>(m.current->merged),
                             static_cast<double>(m.current->reduced_events),

@@ -99,7 +99,8 @@ FrameOutput Odometry::process(const StereoEventPacket& packet) {
     out.stereo_matches = tracks_.stereo_count();
     estimate(out);
     update_tau_stage(out);
-  } else if (tau_ready && events_since_frame_ >= config_.pipeline.min_events_per_frame) {
+  } else if (tau_ready && events_since_frame_ >= config_.pipeline.min_events_per_frame &&
+             frame_due(packet.t_ref_ns)) {
     render_time_surfaces(packet.t_ref_ns, out.tau_ms, out);
     track(packet.t_ref_ns, out);
     estimate(out);
@@ -126,6 +127,18 @@ bool Odometry::holding_still() const {
   }
   if (image_speed_px_s_ < 0.0 && !speed_measured_) return false;
   return image_speed_px_s_ < o.still_speed_px_s;
+}
+
+bool Odometry::frame_due(TimeNs t_ref_ns) const {
+  const auto& o = config_.pipeline;
+  if (o.frame_min_flow_px <= 0.0 || !last_frame_tracking_ || last_track_ns_ < 0) return true;
+  const double dt_s = to_seconds(t_ref_ns - last_track_ns_);
+  if (dt_s >= o.frame_max_interval_s) return true;
+  // The fastest known measure: the normal speed underestimates the flow of edges moving along
+  // themselves, the tracks' flow is one frame old, the gyro knows turns at once.
+  const double speed = std::max({image_speed_px_s_, track_speed_px_s_, gyro_flow_px_s_});
+  if (speed < 0.0) return true;
+  return speed * dt_s >= o.frame_min_flow_px;
 }
 
 void Odometry::measure_image_speed(TimeNs t_ref_ns) {
@@ -164,6 +177,11 @@ void Odometry::integrate_events(const StereoEventPacket& packet, FrameOutput& ou
   ts_right_.update(kept_);
   out.kept_right = static_cast<int>(kept_.size());
   imu_pending_.insert(imu_pending_.end(), packet.imu.begin(), packet.imu.end());
+  if (config_.backend.use_imu && !packet.imu.empty()) {
+    double w = 0.0;
+    for (const auto& m : packet.imu) w = std::max(w, m.gyro.norm());
+    gyro_flow_px_s_ = rig_.left->fx() * w;
+  }
   out.events_left = static_cast<int>(packet.left.size());
   out.events_right = static_cast<int>(packet.right.size());
   out.noise_rate_hz = filter_left_.state().noise_rate_hz;

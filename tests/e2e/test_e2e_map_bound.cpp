@@ -25,6 +25,9 @@ TEST(MapBound, ArchiveStaysWithinItsCapacityAndDrainingKeepsEverything) {
   pipeline::Config capped;
   capped.pipeline.serial = true;
   capped.pipeline.map_archive_max_points = 50;
+  // A short window, so that keyframes are marginalised (and landmarks leave it) within these 3 s
+  // at any frame rate (pipeline.frame_min_flow_px).
+  capped.backend.window.size = 5;
   pipeline::Odometry a(capped, sim.rig());
   pipeline::Config unbounded = capped;
   unbounded.pipeline.map_archive_max_points = 0;

@@ -42,6 +42,10 @@ Outcome run(const std::vector<StereoEventPacket>& packets, const StereoRig& rig,
   config.pipeline.serial = true;
   config.pipeline.bayes_opt_on_reinit = rerun_bo;
   config.backend.use_imu = false;  // tracking resumes at once, no alignment to wait for
+  // Every packet a frame (the fixed rate): at the default frame rate from the image motion
+  // (pipeline.frame_min_flow_px) the standstill hold bridges this gap and the tracks resume after
+  // it without a re-initialisation, so the loss this test needs no longer happens there.
+  config.pipeline.frame_min_flow_px = 0.0;
   pipeline::Odometry odometry(config, rig);
   Outcome o;
   bool lost = false;

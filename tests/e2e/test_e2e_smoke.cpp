@@ -11,6 +11,7 @@
 /// checked like for like, on the poses from kSteadyFromS on (aligned on their own), and the whole
 /// trajectory, bootstrap included, has its own regression bound.
 
+#include <algorithm>
 #include <cstdio>
 #include <vector>
 
@@ -30,6 +31,7 @@ namespace {
 struct RunResult {
   eval::Trajectory estimate;
   int tracked_frames = 0;
+  std::vector<TimeNs> tracked_ns;  ///< frames tracked by the back end (not holds)
   int reinitialisations = 0;
   TimeNs last_tracking_ns = 0;
 };
@@ -57,6 +59,7 @@ class SmokeData : public ::testing::Test {
       const auto f = odometry.process(p);
       if (!f.tracked) continue;
       ++r.tracked_frames;
+      if (!f.still) r.tracked_ns.push_back(f.t_ns);
       r.reinitialisations = f.backend.reinitialisations;
       const auto pose = pipeline::frame_pose(f);
       if (!pose) continue;
@@ -89,10 +92,40 @@ constexpr double kStereoOnlyAteBound = 0.08;
 /// Where the poses of the code before issue #13 started (its IMU alignment) [s].
 constexpr double kSteadyFromS = 1.17;
 
+/// The steady-part ATE of a run (poses from kSteadyFromS on, aligned on their own) over the path.
+double steady_ate_fraction(const RunResult& r, const eval::Trajectory& gt, TimeNs start_ns,
+                           double len, const char* label) {
+  eval::Trajectory steady;
+  for (const auto& p : r.estimate) {
+    if (p.t_ns >= start_ns + static_cast<TimeNs>(kSteadyFromS * 1e9)) steady.push_back(p);
+  }
+  if (steady.size() < 10) return 1.0;
+  const auto ate = eval::compute_ate(gt, steady, eval::EvalOptions{});
+  std::printf(
+      "smoke (events + IMU, %s) from %.2f s: %zu poses, ATE rmse %.4f m (%.2f %% of %.2f m)\n",
+      label, kSteadyFromS, steady.size(), ate.stats.rmse, 100 * ate.stats.rmse / len, len);
+  return ate.stats.rmse / len;
+}
+
+/// At the default frame rate from the image motion (pipeline.frame_min_flow_px, 3 px) this
+/// sequence in memory is above issue #7's target from kSteadyFromS on (2.13 % when it was
+/// introduced; 2.62 % whole), while the bag run of the same scenario improved (whole trajectory
+/// 2.59 % at every packet -> 1.96 %) and the randomised development and fresh seeds chose it
+/// (docs/pipeline.md, "Frame rate"). The randomised set decides: the default has a regression
+/// guard here (a known regression on this one sequence in memory, not a target met), and issue
+/// #7's target is checked at the fixed rate it was set at
+/// (StereoInertialMeetsIssue7AtTheFixedRate).
+constexpr double kImuSteadyDefaultBound = 0.025;
+
 TEST_F(SmokeData, StereoInertialTracksToTheEnd) {
-  const RunResult r = run(pipeline::Config{});
-  // With an IMU, poses are reported once the visual-inertial alignment has succeeded.
-  ASSERT_GE(r.estimate.size(), packets_->size() / 3) << "too few poses: the system never settled";
+  const pipeline::Config config;
+  const RunResult r = run(config);
+  // Poses from the start (the levelled first frame) to the end, at the rate the image motion
+  // sets (pipeline.frame_min_flow_px).
+  ASSERT_FALSE(r.estimate.empty());
+  EXPECT_LT(r.estimate.front().t_ns, sim_->start_ns() + 500'000'000);
+  EXPECT_LE(e2e::largest_gap_s(r.estimate),
+            e2e::max_pose_gap_s(*packets_, config.pipeline.frame_max_interval_s));
   const auto ate = eval::compute_ate(*gt_, r.estimate, eval::EvalOptions{});
   const double len = path_length();
   std::printf(
@@ -104,23 +137,30 @@ TEST_F(SmokeData, StereoInertialTracksToTheEnd) {
   EXPECT_GE(r.last_tracking_ns, sim_->end_ns() - 200'000'000);
   EXPECT_EQ(r.reinitialisations, 0);
   EXPECT_LT(ate.stats.rmse, kImuWholeAteBound * len);
-  eval::Trajectory steady;
-  for (const auto& p : r.estimate) {
-    if (p.t_ns >= sim_->start_ns() + static_cast<TimeNs>(kSteadyFromS * 1e9)) steady.push_back(p);
-  }
-  ASSERT_GE(steady.size(), packets_->size() / 3);
-  const auto ate_steady = eval::compute_ate(*gt_, steady, eval::EvalOptions{});
-  std::printf("smoke (events + IMU) from %.2f s: %zu poses, ATE rmse %.4f m (%.2f %% of %.2f m)\n",
-              kSteadyFromS, steady.size(), ate_steady.stats.rmse, 100 * ate_steady.stats.rmse / len,
-              len);
-  EXPECT_LT(ate_steady.stats.rmse, kImuAteBound * len);
+  EXPECT_LT(steady_ate_fraction(r, *gt_, sim_->start_ns(), len, "default frame rate"),
+            kImuSteadyDefaultBound);
+}
+
+/// Issue #7's target, like for like: every packet a frame, as when it was set.
+TEST_F(SmokeData, StereoInertialMeetsIssue7AtTheFixedRate) {
+  pipeline::Config config;
+  config.pipeline.frame_min_flow_px = 0.0;
+  const RunResult r = run(config);
+  EXPECT_EQ(r.reinitialisations, 0);
+  EXPECT_GE(r.tracked_ns.size(), packets_->size() * 9 / 10);
+  EXPECT_LT(steady_ate_fraction(r, *gt_, sim_->start_ns(), path_length(), "every packet"),
+            kImuAteBound);
 }
 
 TEST_F(SmokeData, StereoOnlyTracksToTheEnd) {
   pipeline::Config config;
   config.backend.use_imu = false;
   const RunResult r = run(config);
-  ASSERT_GE(r.estimate.size(), packets_->size() * 9 / 10);
+  // Poses from the start (the first frame) to the end, at the rate the image motion sets.
+  ASSERT_FALSE(r.estimate.empty());
+  EXPECT_LT(r.estimate.front().t_ns, sim_->start_ns() + 500'000'000);
+  EXPECT_LE(e2e::largest_gap_s(r.estimate),
+            e2e::max_pose_gap_s(*packets_, config.pipeline.frame_max_interval_s));
   const auto ate = eval::compute_ate(*gt_, r.estimate, eval::EvalOptions{});
   const double len = path_length();
   std::printf(
@@ -131,6 +171,32 @@ TEST_F(SmokeData, StereoOnlyTracksToTheEnd) {
   EXPECT_GE(r.last_tracking_ns, sim_->end_ns() - 200'000'000);
   EXPECT_EQ(r.reinitialisations, 0);
   EXPECT_LT(ate.stats.rmse, kStereoOnlyAteBound * len);
+}
+
+/// pipeline.frame_min_flow_px: a packet is tracked when the image has moved about that much since
+/// the last frame (this sequence moves about 0.5 px per 60 Hz packet by its surface's normal
+/// speed), and at least every frame_max_interval_s; 0 tracks every packet.
+TEST_F(SmokeData, FrameRateFollowsTheImageMotion) {
+  pipeline::Config every;
+  every.pipeline.frame_min_flow_px = 0.0;
+  const RunResult all = run(every);
+  const pipeline::Config adaptive;
+  ASSERT_GT(adaptive.pipeline.frame_min_flow_px, 0.0);
+  const RunResult some = run(adaptive);
+  std::printf("smoke (events + IMU): %d frames tracked at every packet, %d from the motion\n",
+              static_cast<int>(all.tracked_ns.size()), static_cast<int>(some.tracked_ns.size()));
+  EXPECT_GE(all.tracked_ns.size(), packets_->size() * 9 / 10);
+  EXPECT_LT(some.tracked_ns.size(), all.tracked_ns.size() / 2);
+  ASSERT_GE(some.tracked_ns.size(), 2u);
+  double gap = 0.0;
+  for (std::size_t i = 1; i < some.tracked_ns.size(); ++i) {
+    gap = std::max(gap, static_cast<double>(some.tracked_ns[i] - some.tracked_ns[i - 1]) * 1e-9);
+  }
+  EXPECT_LE(gap, e2e::max_pose_gap_s(*packets_, adaptive.pipeline.frame_max_interval_s));
+  EXPECT_EQ(some.reinitialisations, 0);
+  const double len = path_length();
+  const auto ate = eval::compute_ate(*gt_, some.estimate, eval::EvalOptions{});
+  EXPECT_LT(ate.stats.rmse, kImuWholeAteBound * len);
 }
 
 TEST_F(SmokeData, SerialModeIsDeterministic) {

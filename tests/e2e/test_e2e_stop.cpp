@@ -3,7 +3,10 @@
 /// noise; without the standstill hold (pipeline.hold_when_still) the tracks die there. Measured
 /// on this sequence written to a bag and run with `aquaev run --serial` (docs/benchmarks.md,
 /// "Noisy stop"): with the IMU the code before issue #13 gave 3.37 % of the path, now 1.77 %
-/// (in memory, this test: 1.53 %), 0 re-initialisations. Events only is not tested here: it
+/// (in memory, this test: 1.53 %), 0 re-initialisations. Since the frame rate follows the image
+/// motion (pipeline.frame_min_flow_px, session 9) this test gives 2.87 % in memory (1.44 % with
+/// every packet a frame, the same code): a regression on this sequence that the randomised seeds
+/// did not show (docs/pipeline.md, "Frame rate"); the bound is still the code before issue #13. Events only is not tested here: it
 /// gave 52.6 % before and 9.56 % with one re-initialisation (bag) now, and in memory up to
 /// 28.8 % in earlier versions, because tracking resumes from the image before the stop and
 /// sometimes fails (docs/pipeline.md, "Holding still").
@@ -90,7 +93,10 @@ eval::Trajectory* NoisyStop::gt_ = nullptr;
 
 TEST_F(NoisyStop, StereoInertialHoldsThroughTheStop) {
   const RunResult r = run(true);
-  ASSERT_GE(r.estimate.size(), packets_->size() * 9 / 10);
+  ASSERT_FALSE(r.estimate.empty());
+  EXPECT_LT(r.estimate.front().t_ns, sim_->start_ns() + 500'000'000);
+  EXPECT_LE(e2e::largest_gap_s(r.estimate),
+            e2e::max_pose_gap_s(*packets_, pipeline::Config{}.pipeline.frame_max_interval_s));
   const double ate = report("events + IMU", r);
   EXPECT_GT(r.still_frames, 30) << "the 2 s stop was not recognised";
   EXPECT_EQ(r.reinitialisations, 0);

@@ -95,6 +95,9 @@ class Odometry {
   void update_tau_stage(const FrameOutput& out);
   /// Whether this packet is a standstill frame (PipelineOptions::hold_when_still).
   [[nodiscard]] bool holding_still() const;
+  /// Whether the image moved enough since the last tracked frame (PipelineOptions::
+  /// frame_min_flow_px) for this packet to be tracked.
+  [[nodiscard]] bool frame_due(TimeNs t_ref_ns) const;
   /// The left surface's median normal edge speed [px/s] (< 0 = unknown), for tau and denoising.
   void measure_image_speed(TimeNs t_ref_ns);
 
@@ -111,6 +114,7 @@ class Odometry {
   cv::Mat ts_img_left_, ts_img_right_;
   FrameTracks tracks_;
   double image_speed_px_s_ = -1.0;
+  double gyro_flow_px_s_ = -1.0;  ///< focal length x the packet's largest |gyro| (< 0: no IMU)
   std::vector<ImuSample> imu_pending_;
   TimeNs t_first_ns_ = -1;
   int events_since_frame_ = 0;

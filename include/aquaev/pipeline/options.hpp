@@ -14,6 +14,16 @@ struct PipelineOptions {
   /// Frames need at least this many events in the left camera since the previous frame; packets
   /// with fewer still update the time surfaces (no event is ever dropped) but skip tracking.
   int min_events_per_frame = 200;
+  /// Frame rate from the image motion (docs/pipeline.md, "Frame rate"): once tracking, a packet
+  /// becomes a frame only when the image has moved about frame_min_flow_px [px] since the last
+  /// frame, predicted from the fastest of the tracks' last median flow, the surface's normal
+  /// edge speed and, with an IMU, the rotational flow of the gyro (focal length x |omega|); and
+  /// at least every frame_max_interval_s [s]. Every packet is a frame while the speed is unknown
+  /// or the estimator is not tracking. Packets in between still update the surfaces, the image
+  /// speed and tau; only tracking and the estimator wait. 0 = every packet (the paper's fixed
+  /// rate).
+  double frame_min_flow_px = 3.0;
+  double frame_max_interval_s = 0.1;
   /// true: dual-stage adaptive tau (BO, then online search); false: tau fixed at
   /// representation.tau.tau_init_ms (the fixed-tau baselines of the paper's Table I).
   bool adaptive_tau = true;
@@ -59,6 +69,8 @@ struct PipelineOptions {
   void visit(V& v) {
     v("serial", serial);
     v("min_events_per_frame", min_events_per_frame, params::non_negative());
+    v("frame_min_flow_px", frame_min_flow_px, params::non_negative());
+    v("frame_max_interval_s", frame_max_interval_s, params::positive());
     v("adaptive_tau", adaptive_tau);
     v("metric_every_frame", metric_every_frame);
     v("bayes_opt_on_reinit", bayes_opt_on_reinit);
