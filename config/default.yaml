@@ -201,7 +201,7 @@ backend:
     max_rate_deg_s: 3.0
   stereo_calib:
     enabled: true
-    without_imu: true
+    without_imu: false
     offset: false
     offset_sigma_px: 2.0
     max_offset_px: 8.0

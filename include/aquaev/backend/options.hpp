@@ -324,8 +324,10 @@ struct ZuptOptions {
 struct StereoCalibOptions {
   bool enabled = true;
   /// Also without the IMU. The scale s shows without it (a disparity error growing across the
-  /// image is no depth scale); the offset b trades off against the metric scale there.
-  bool without_imu = true;
+  /// image is no depth scale); the offset b trades off against the metric scale there. Off by
+  /// default: on fresh randomised seeds it did not help events-only runs (docs/backend.md,
+  /// "Stereo calibration").
+  bool without_imu = false;
   /// Estimate b (false: b stays 0). Off by default: with little acceleration to fix the metric
   /// scale b trades off against it and ran to its bound on slow randomised sequences
   /// (docs/backend.md, "Stereo calibration").

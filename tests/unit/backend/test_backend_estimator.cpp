@@ -446,8 +446,9 @@ TEST(test_backend_estimator, EstimatesTheRightCameraScaleWithTheImu) {
   EXPECT_EQ(r_on.stereo_offset_px, 0.0);  // not estimated by default
   EXPECT_EQ(r_off.stereo_scale, 0.0);
   EXPECT_LT(r_on.ate_rmse, 0.7 * r_off.ate_rmse);
-  // Stereo only (stereo_calib.without_imu): the scale shows without the IMU too.
+  // Stereo only (stereo_calib.without_imu, off by default): the scale shows without the IMU too.
   on.use_imu = false;
+  on.stereo_calib.without_imu = true;
   const auto [r_stereo, r_stereo_off] =
       with_and_without_correction(rig, d, on, "stereo only, right scale");
   std::printf("stereo only: estimated scale %.5f (true %.5f)\n", r_stereo.stereo_scale, s);
@@ -487,8 +488,9 @@ TEST(test_backend_estimator, RightCameraCorrectionStaysNearZeroOnAnExactCalibrat
   EXPECT_LT(std::abs(r_on.stereo_offset_px), 0.3);
   EXPECT_LT(std::abs(r_on.stereo_scale), 0.001);
   EXPECT_LT(r_on.ate_rmse, 1.1 * r_off.ate_rmse + 0.0005);
-  // Without the IMU (stereo_calib.without_imu) likewise.
+  // Without the IMU (stereo_calib.without_imu, off by default) likewise.
   on.use_imu = false;
+  on.stereo_calib.without_imu = true;
   const auto [r_stereo, r_stereo_off] =
       with_and_without_correction(rig, d, on, "exact, stereo only");
   EXPECT_LT(std::abs(r_stereo.stereo_scale), 0.001);
