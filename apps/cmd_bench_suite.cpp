@@ -473,7 +473,7 @@ Tables write_tables(const SuiteArgs& a, const Plan& p) {
       "# Ablation (paper Table I shape): ATE RMSE / S.D. [m]\n\n"
       "Serial (reproducible) runs, SE(3)-aligned ATE; {} s of each sequence{}. Bold: lowest RMSE "
       "of the row. ✗: failure: crash or non-zero exit, Rn = re-initialised n times, no ATE, or "
-      "\"p % posed\" = poses on only p % of the frames (fewer than {:.0f} %); a failed run's ATE, "
+      "\"p % posed\" = poses on only p % of the time (fewer than {:.0f} %); a failed run's ATE, "
       "when it has one, is in brackets.\n\n",
       a.duration_s > 0 ? fmt::format("{:g}", a.duration_s) : std::string("all"),
       a.data.empty() ? "" : fmt::format(", data from {}", a.data), 100.0 * a.min_coverage);
@@ -663,7 +663,8 @@ void add_bench_suite(CLI::App& bench) {
       ->check(CLI::IsMember({"both", "on", "off"}))
       ->capture_default_str();
   cmd->add_option("--min-coverage", a->min_coverage,
-                  "A run whose poses cover less than this fraction of its frames fails")
+                  "A run whose poses cover less than this fraction of the time (summary.json "
+                  "coverage) fails")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   cmd->add_flag("--no-rtf", a->no_rtf, "Skip the non-serial real-time-factor runs of `full`");

@@ -137,7 +137,12 @@ RunResult read_run(const fs::path& dir, const RunSpec& spec, double min_coverage
   if (j.contains("gt_path_length_m")) r.path_length_m = j["gt_path_length_m"].get<double>();
   if (r.reinitialisations > 0) fail(fmt::format("re-initialised {}x", r.reinitialisations));
   if (!r.rmse_m) fail("no ATE");
-  if (r.rmse_m && r.frames > 0 && r.poses < min_coverage * r.frames) {
+  if (j.contains("coverage")) r.coverage = j["coverage"].get<double>();
+  // The time the poses cover (summary.json coverage) since the frame rate follows the image
+  // motion; poses per frame for summaries written before it had that key.
+  if (r.rmse_m && r.coverage && *r.coverage < min_coverage) {
+    fail(fmt::format("poses on {:.0f} % of the time", 100.0 * *r.coverage));
+  } else if (r.rmse_m && !r.coverage && r.frames > 0 && r.poses < min_coverage * r.frames) {
     fail(fmt::format("poses on {:.0f} % of frames", 100.0 * r.poses / r.frames));
   }
   return r;
@@ -205,7 +210,7 @@ const RunResult* find(const std::vector<RunResult>& results, const std::string& 
 }
 
 /// The table cell's short form of a failure reason ("re-initialised 3x" -> "R3",
-/// "poses on 4 % of frames" -> "4 % posed").
+/// "poses on 4 % of frames" or "... of the time" -> "4 % posed").
 std::string short_reason(std::string reason) {
   auto replace = [&reason](const std::string& from, const std::string& to) {
     for (auto p = reason.find(from); p != std::string::npos; p = reason.find(from, p + to.size()))
@@ -218,6 +223,7 @@ std::string short_reason(std::string reason) {
     reason.pop_back();
   replace("poses on ", "");
   replace(" of frames", " posed");
+  replace(" of the time", " posed");
   return reason;
 }
 
@@ -296,7 +302,9 @@ std::string ablation_csv(const std::vector<RunResult>& results) {
     std::string reason = r.reason;
     std::replace(reason.begin(), reason.end(), ',', ';');
     const std::string coverage =
-        r.frames > 0 ? fmt::format("{:.3f}", static_cast<double>(r.poses) / r.frames) : "";
+        r.coverage
+            ? fmt::format("{:.3f}", *r.coverage)
+            : (r.frames > 0 ? fmt::format("{:.3f}", static_cast<double>(r.poses) / r.frames) : "");
     out += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{:.3f},{:.3f},{:.4f},{},{}\n",
                        r.spec.scenario, r.spec.config, r.spec.imu ? 1 : 0, r.spec.serial ? 1 : 0,
                        !r.present ? "missing" : (r.failed ? "failed" : "ok"), reason, opt(r.rmse_m),

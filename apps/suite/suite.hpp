@@ -73,10 +73,12 @@ struct RunResult {
   double rtf = 0.0, duration_s = 0.0, processing_s = 0.0;
   int frames = 0, poses = 0, reinitialisations = 0;
   std::optional<double> path_length_m;
+  std::optional<double> coverage;  ///< summary.json coverage: the time the poses cover
 };
 
 /// Reads dir/summary.json and dir/status.json and classifies the run. A run whose poses cover
-/// less than min_coverage of its frames also fails (its ATE covers only a fragment).
+/// less than min_coverage of the time (summary.json coverage; of its frames when the summary has
+/// no coverage) also fails (its ATE covers only a fragment).
 RunResult read_run(const std::filesystem::path& dir, const RunSpec& spec,
                    double min_coverage = 0.5);
 

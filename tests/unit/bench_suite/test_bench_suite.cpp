@@ -151,6 +151,22 @@ TEST(BenchSuite, ReadRunClassifiesFailures) {
   EXPECT_TRUE(r_sp.failed);
   EXPECT_EQ(r_sp.reason, "poses on 9 % of frames");
   EXPECT_FALSE(suite::read_run(sparse, spec, 0.05).failed);
+  // With the time the poses cover (summary.json coverage) that decides, not poses per frame: a
+  // run whose frame rate follows the image motion has few poses per packet but covers its time.
+  const fs::path timed = dir.path() / "timed";
+  write(timed / "summary.json",
+        "{\"frames\": 100, \"poses\": 9, \"coverage\": 0.97, \"reinitialisations\": 0, "
+        "\"ate_rmse_m\": 0.001}");
+  const auto r_ti = suite::read_run(timed, spec);
+  EXPECT_FALSE(r_ti.failed) << r_ti.reason;
+  EXPECT_NEAR(*r_ti.coverage, 0.97, 1e-12);
+  const fs::path gappy = dir.path() / "gappy";
+  write(gappy / "summary.json",
+        "{\"frames\": 100, \"poses\": 90, \"coverage\": 0.3, \"reinitialisations\": 0, "
+        "\"ate_rmse_m\": 0.001}");
+  const auto r_ga = suite::read_run(gappy, spec);
+  EXPECT_TRUE(r_ga.failed);
+  EXPECT_EQ(r_ga.reason, "poses on 30 % of the time");
 
   const auto r_mi = suite::read_run(missing, spec);
   EXPECT_FALSE(r_mi.present);
