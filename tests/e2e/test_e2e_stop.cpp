@@ -6,10 +6,10 @@
 /// (in memory, this test: 1.53 %), 0 re-initialisations. Since the frame rate follows the image
 /// motion (pipeline.frame_min_flow_px, session 9) this test gives 2.87 % in memory (1.44 % with
 /// every packet a frame, the same code): a regression on this sequence that the randomised seeds
-/// did not show (docs/pipeline.md, "Frame rate"); the bound is still the code before issue #13. Events only is not tested here: it
-/// gave 52.6 % before and 9.56 % with one re-initialisation (bag) now, and in memory up to
-/// 28.8 % in earlier versions, because tracking resumes from the image before the stop and
-/// sometimes fails (docs/pipeline.md, "Holding still").
+/// did not show (docs/pipeline.md, "Frame rate"); the bound is still the code before issue #13.
+/// Events only is not tested here: it gave 52.6 % before and 9.56 % with one re-initialisation
+/// (bag) now, and in memory up to 28.8 % in earlier versions, because tracking resumes from the
+/// image before the stop and sometimes fails (docs/pipeline.md, "Holding still").
 
 #include <cstdio>
 #include <vector>
