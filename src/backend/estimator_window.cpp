@@ -80,14 +80,14 @@ Eigen::Vector3d Estimator::landmark_world(const Landmark& l) const {
 }
 
 bool Estimator::landmark_usable(const Landmark& l) const {
-  if (!l.has_depth || !(l.rho > 0.0) || !frame_by_id(l.anchor)) return false;
+  if (!l.has_depth) return false;  // the common case: no lookups
   int n = 0;
   for (const auto& f : window_) {
     const auto it = f->obs.find(l.id);
     if (it == f->obs.end()) continue;
     n += it->second.xn_right ? 2 : 1;
   }
-  return n >= opt_.window.min_observations;
+  return landmark_usable(l, n);
 }
 
 std::vector<int> Estimator::observation_counts() const {
