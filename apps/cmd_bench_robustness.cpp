@@ -278,31 +278,31 @@ void run_robustness(const RobustArgs& a) {
   write_text(root / "robustness.csv", suite::robustness_csv(results));
   const std::string intro = fmt::format(
       "Seeds {}..{} drawn from `{}`, {} s each, program `{}`{}, {} runs. ATE: SE(3)-aligned "
-      "translation RMSE as % of the ground-truth path length, statistics over the runs that did "
-      "not "
-      "fail (p90 interpolated between order statistics). A run fails when the child exits "
-      "non-zero, "
-      "has no ATE or covers less than {:.2f} of the ground-truth time span; re-initialisations are "
-      "counted separately (Rn). First pose: data time from the start of the recording.",
+      "translation RMSE over the estimated poses (evo's) as % of the ground-truth path length; "
+      "time-weighted ATE: every second of the estimate counts alike, whatever its pose rate "
+      "(docs/evaluation.md); statistics over the runs that did not fail (p90 interpolated "
+      "between order statistics). A run fails when the child exits non-zero, has no ATE or "
+      "covers less than {:.2f} of the ground-truth time span; re-initialisations are counted "
+      "separately (Rn). First pose: data time from the start of the recording.",
       a.seed_base, a.seed_base + a.seeds - 1, ranges_path.string(), duration, program,
       a.config.empty() ? "" : fmt::format(", config `{}`", a.config),
       a.realtime ? "real-time (threaded)" : "serial", a.min_coverage);
   write_text(root / "robustness.md",
              suite::robustness_markdown(results, "Robustness on randomised sequences", intro));
 
-  std::cout << fmt::format("{:<12} {:>5} {:>8} {:>8} {:>10} {:>8} {:>8} {:>11} {:>9}\n", "mode",
-                           "runs", "failures", "reinits", "ATE% med", "p90", "max", "first pose",
-                           "coverage");
+  std::cout << fmt::format("{:<12} {:>5} {:>8} {:>8} {:>10} {:>8} {:>8} {:>10} {:>11} {:>9}\n",
+                           "mode", "runs", "failures", "reinits", "ATE% med", "p90", "max",
+                           "tw-ATE med", "first pose", "coverage");
   for (Mode m : kModes) {
     const auto& s = json[suite::mode_name(m)];
     auto num = [&s](const char* k) {
       return s[k].is_number() ? fmt::format("{:.3f}", s[k].get<double>()) : std::string("-");
     };
-    std::cout << fmt::format("{:<12} {:>5} {:>8} {:>8} {:>10} {:>8} {:>8} {:>11} {:>9}\n",
+    std::cout << fmt::format("{:<12} {:>5} {:>8} {:>8} {:>10} {:>8} {:>8} {:>10} {:>11} {:>9}\n",
                              suite::mode_name(m), s["runs"].get<int>(), s["failures"].get<int>(),
                              s["reinitialisations"].get<int>(), num("ate_pct_median"),
-                             num("ate_pct_p90"), num("ate_pct_max"), num("first_pose_s_median"),
-                             num("coverage_median"));
+                             num("ate_pct_p90"), num("ate_pct_max"), num("ate_time_pct_median"),
+                             num("first_pose_s_median"), num("coverage_median"));
   }
   std::cout << fmt::format("wrote {0}/robustness.csv, robustness.md, robustness.json ({1:.0f} s)\n",
                            root.string(), wall);

@@ -75,6 +75,13 @@ void run(const RunArgs& a) {
                                100.0 * *s.ate_rmse_m / *s.path_length_m, *s.path_length_m);
     }
     std::cout << '\n';
+    if (s.ate_time_rmse_m) {
+      std::cout << fmt::format("ATE weighted by time (every second alike) rmse {:.4f} m",
+                               *s.ate_time_rmse_m);
+      if (s.path_length_m && *s.path_length_m > 0)
+        std::cout << fmt::format(" ({:.2f} %)", 100.0 * *s.ate_time_rmse_m / *s.path_length_m);
+      std::cout << '\n';
+    }
   } else if (!a.gt.empty()) {
     std::cout << "ATE: not computed (fewer than 3 estimated poses matched the ground truth)\n";
   }

@@ -77,6 +77,11 @@ std::optional<double> RobustRun::ate_pct() const {
   return 100.0 * *ate_rmse_m / *path_length_m;
 }
 
+std::optional<double> RobustRun::ate_time_pct() const {
+  if (!ate_time_rmse_m || !path_length_m || *path_length_m <= 0.0) return std::nullopt;
+  return 100.0 * *ate_time_rmse_m / *path_length_m;
+}
+
 RobustRun read_robust_run(const fs::path& dir, std::int64_t seed, Mode mode, double min_coverage,
                           double t0_s) {
   RobustRun r;
@@ -109,6 +114,7 @@ RobustRun read_robust_run(const fs::path& dir, std::int64_t seed, Mode mode, dou
     return j[key].get<double>();
   };
   r.ate_rmse_m = get("ate_rmse_m");
+  r.ate_time_rmse_m = get("ate_time_rmse_m");
   r.path_length_m = get("gt_path_length_m");
   r.coverage = get("coverage");
   r.first_pose_s = get("first_pose_s");
@@ -141,6 +147,9 @@ nlohmann::ordered_json ModeStats::to_json() const {
   j["ate_pct_median"] = number(ate_pct_median);
   j["ate_pct_p90"] = number(ate_pct_p90);
   j["ate_pct_max"] = number(ate_pct_max);
+  j["ate_time_pct_median"] = number(ate_time_pct_median);
+  j["ate_time_pct_p90"] = number(ate_time_pct_p90);
+  j["ate_time_pct_max"] = number(ate_time_pct_max);
   j["first_pose_s_median"] = number(first_pose_s_median);
   j["coverage_median"] = number(coverage_median);
   return j;
@@ -148,7 +157,7 @@ nlohmann::ordered_json ModeStats::to_json() const {
 
 ModeStats mode_stats(const std::vector<RobustRun>& runs, Mode mode) {
   ModeStats s;
-  std::vector<double> ate, first, coverage;
+  std::vector<double> ate, ate_time, first, coverage;
   for (const auto& r : runs) {
     if (r.mode != mode || !r.present) continue;
     ++s.runs;
@@ -156,6 +165,7 @@ ModeStats mode_stats(const std::vector<RobustRun>& runs, Mode mode) {
     s.reinitialisations += r.reinitialisations;
     if (r.reinitialisations > 0) ++s.runs_with_reinit;
     if (!r.failed && r.ate_pct()) ate.push_back(*r.ate_pct());
+    if (!r.failed && r.ate_time_pct()) ate_time.push_back(*r.ate_time_pct());
     if (r.first_pose_s) first.push_back(*r.first_pose_s);
     if (r.coverage) coverage.push_back(*r.coverage);
   }
@@ -163,6 +173,10 @@ ModeStats mode_stats(const std::vector<RobustRun>& runs, Mode mode) {
   s.ate_pct_median = median_of(ate);
   s.ate_pct_p90 = percentile(ate, 0.9);
   s.ate_pct_max = ate.empty() ? kNaN : *std::max_element(ate.begin(), ate.end());
+  s.ate_time_pct_median = median_of(ate_time);
+  s.ate_time_pct_p90 = percentile(ate_time, 0.9);
+  s.ate_time_pct_max =
+      ate_time.empty() ? kNaN : *std::max_element(ate_time.begin(), ate_time.end());
   s.first_pose_s_median = median_of(first);
   s.coverage_median = median_of(coverage);
   return s;
@@ -178,7 +192,8 @@ std::string robustness_csv(const std::vector<SeedResult>& seeds) {
   std::string out = "seed";
   for (const auto& n : names) out += "," + n;
   out +=
-      ",mode,status,ate_pct,ate_rmse_m,path_length_m,coverage,reinitialisations,first_pose_s,"
+      ",mode,status,ate_pct,ate_time_pct,ate_rmse_m,path_length_m,coverage,reinitialisations,first_"
+      "pose_s,"
       "fail_reason,backend_failures,exit_code,wall_s,realtime_factor,frames,poses,"
       "events_per_camera_per_s\n";
   for (const auto& s : seeds) {
@@ -190,12 +205,13 @@ std::string robustness_csv(const std::vector<SeedResult>& seeds) {
     }
     for (const auto& r : s.runs) {
       out += fmt::format(
-          "{}{},{},{},{},{},{},{},{},{},{},{},{},{:.1f},{:.4f},{},{},{}\n", s.seed, params,
+          "{}{},{},{},{},{},{},{},{},{},{},{},{},{},{:.1f},{:.4f},{},{},{}\n", s.seed, params,
           mode_name(r.mode), !r.present ? "missing" : (r.failed ? "failed" : "ok"),
-          opt(r.ate_pct(), "{:.4f}"), opt(r.ate_rmse_m), opt(r.path_length_m, "{:.4f}"),
-          opt(r.coverage, "{:.4f}"), r.reinitialisations, opt(r.first_pose_s, "{:.4f}"),
-          no_commas(r.reason), no_commas(failures_text(r.failures)), r.exit_code, r.wall_s,
-          r.realtime_factor, r.frames, r.poses, opt(s.event_rate_per_camera_hz, "{:.0f}"));
+          opt(r.ate_pct(), "{:.4f}"), opt(r.ate_time_pct(), "{:.4f}"), opt(r.ate_rmse_m),
+          opt(r.path_length_m, "{:.4f}"), opt(r.coverage, "{:.4f}"), r.reinitialisations,
+          opt(r.first_pose_s, "{:.4f}"), no_commas(r.reason), no_commas(failures_text(r.failures)),
+          r.exit_code, r.wall_s, r.realtime_factor, r.frames, r.poses,
+          opt(s.event_rate_per_camera_hz, "{:.0f}"));
     }
   }
   return out;
@@ -234,12 +250,14 @@ std::string robustness_markdown(const std::vector<SeedResult>& seeds, const std:
     rows.push_back({mode_name(m), std::to_string(st.runs), std::to_string(st.failures),
                     fmt::format("{} ({} runs)", st.reinitialisations, st.runs_with_reinit),
                     f(st.ate_pct_median, "{:.2f}"), f(st.ate_pct_p90, "{:.2f}"),
-                    f(st.ate_pct_max, "{:.2f}"), f(st.first_pose_s_median, "{:.2f}"),
+                    f(st.ate_pct_max, "{:.2f}"), f(st.ate_time_pct_median, "{:.2f}"),
+                    f(st.ate_time_pct_max, "{:.2f}"), f(st.first_pose_s_median, "{:.2f}"),
                     f(st.coverage_median, "{:.3f}")});
   }
   std::string md = "# " + title + "\n\n" + intro + "\n\n";
   md += markdown_table({"mode", "runs", "failures", "re-initialisations", "ATE % median",
-                        "ATE % p90", "ATE % max", "first pose [s] median", "coverage median"},
+                        "ATE % p90", "ATE % max", "time-weighted ATE % median", "time-weighted max",
+                        "first pose [s] median", "coverage median"},
                        rows);
   md += "\n## Per seed\n\n";
   auto param = [](const SeedResult& s, const std::string& name, const char* format) {

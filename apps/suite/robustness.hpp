@@ -42,9 +42,12 @@ struct RobustRun {
   int frames = 0, poses = 0, reinitialisations = 0;
   double realtime_factor = 0.0;
   std::optional<double> ate_rmse_m, path_length_m, coverage, first_pose_s;
-  std::vector<FailureEvent> failures;  ///< the back end's failures (re-initialisations)
+  std::optional<double> ate_time_rmse_m;  ///< summary.json ate_time_rmse_m (weighted by time)
+  std::vector<FailureEvent> failures;     ///< the back end's failures (re-initialisations)
   /// ATE RMSE as a percentage of the ground-truth path length.
   [[nodiscard]] std::optional<double> ate_pct() const;
+  /// The time-weighted ATE RMSE as a percentage of the path length.
+  [[nodiscard]] std::optional<double> ate_time_pct() const;
 };
 
 /// Reads dir/status.json, dir/summary.json and dir/diagnostics.csv. A run fails when the child
@@ -66,6 +69,8 @@ struct ModeStats {
   int runs_with_reinit = 0;
   int ate_runs = 0;  ///< runs in the ATE statistics: those that did not fail
   double ate_pct_median = 0.0, ate_pct_p90 = 0.0, ate_pct_max = 0.0;  ///< NaN without ate_runs
+  /// The same of the time-weighted ATE (over the runs in ate_runs that have it; NaN without).
+  double ate_time_pct_median = 0.0, ate_time_pct_p90 = 0.0, ate_time_pct_max = 0.0;
   double first_pose_s_median = 0.0;  ///< over runs with a pose (NaN without)
   double coverage_median = 0.0;      ///< over runs with a coverage (NaN without)
   [[nodiscard]] nlohmann::ordered_json to_json() const;

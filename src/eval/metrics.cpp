@@ -171,6 +171,18 @@ Eigen::Matrix4d Alignment::matrix() const {
   return m;
 }
 
+/// evo refuses a covariance with fewer than m-1 singular values above machine epsilon.
+static void require_non_degenerate(const Eigen::JacobiSVD<Eigen::Matrix3d>& svd,
+                                   const Eigen::Matrix3d& cov) {
+  const auto above =
+      (svd.singularValues().array() > std::numeric_limits<double>::epsilon()).count();
+  if (above < 2 || !cov.allFinite()) {
+    throw InputError(
+        "degenerate trajectory for alignment (positions are collinear or identical); "
+        "use --align none");
+  }
+}
+
 Alignment align_positions(const std::vector<Eigen::Vector3d>& est,
                           const std::vector<Eigen::Vector3d>& gt, Align mode) {
   Alignment a;
@@ -200,17 +212,59 @@ Alignment align_positions(const std::vector<Eigen::Vector3d>& est,
   const Eigen::Matrix3d cov =
       (dst.colwise() - mean_dst) * (src.colwise() - mean_src).transpose() / static_cast<double>(n);
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov);
-  const auto above =
-      (svd.singularValues().array() > std::numeric_limits<double>::epsilon()).count();
-  if (above < 2 || !cov.allFinite()) {
-    throw InputError(
-        "degenerate trajectory for alignment (positions are collinear or identical); "
-        "use --align none");
-  }
+  require_non_degenerate(svd, cov);
   const Eigen::Matrix4d T = Eigen::umeyama(src, dst, mode == Align::kSim3);
   a.scale = mode == Align::kSim3 ? T.topLeftCorner<3, 3>().col(0).norm() : 1.0;
   a.R = T.topLeftCorner<3, 3>() / a.scale;
   a.t = T.topRightCorner<3, 1>();
+  return a;
+}
+
+Alignment align_positions_weighted(const std::vector<Eigen::Vector3d>& est,
+                                   const std::vector<Eigen::Vector3d>& gt,
+                                   const std::vector<double>& weights, Align mode) {
+  Alignment a;
+  a.mode = mode;
+  if (mode == Align::kNone) return a;
+  if (est.size() != gt.size() || weights.size() != est.size()) {
+    throw InputError("weighted alignment needs as many weights, estimate and ground-truth points");
+  }
+  double W = 0.0;
+  std::size_t used = 0;
+  Eigen::Vector3d mean_src = Eigen::Vector3d::Zero(), mean_dst = Eigen::Vector3d::Zero();
+  for (std::size_t k = 0; k < est.size(); ++k) {
+    if (!(weights[k] >= 0.0) || !std::isfinite(weights[k])) {
+      throw InputError("alignment weights must be finite and non-negative");
+    }
+    if (weights[k] == 0.0) continue;
+    ++used;
+    W += weights[k];
+    mean_src += weights[k] * est[k];
+    mean_dst += weights[k] * gt[k];
+  }
+  if (used < kMinAssociated) {
+    throw InputError(
+        fmt::format("alignment needs at least {} weighted poses, got {}", kMinAssociated, used));
+  }
+  mean_src /= W;
+  mean_dst /= W;
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  double var_src = 0.0;
+  for (std::size_t k = 0; k < est.size(); ++k) {
+    const Eigen::Vector3d s = est[k] - mean_src;
+    cov += weights[k] * (gt[k] - mean_dst) * s.transpose();
+    var_src += weights[k] * s.squaredNorm();
+  }
+  cov /= W;
+  var_src /= W;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  require_non_degenerate(svd, cov);
+  // Umeyama (1991), Eqs. 39-42: S flips the last axis when U V^T is a reflection.
+  Eigen::Vector3d S = Eigen::Vector3d::Ones();
+  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) S(2) = -1.0;
+  a.R = svd.matrixU() * S.asDiagonal() * svd.matrixV().transpose();
+  a.scale = mode == Align::kSim3 ? svd.singularValues().dot(S) / var_src : 1.0;
+  a.t = mean_dst - a.scale * a.R * mean_src;
   return a;
 }
 
@@ -304,6 +358,44 @@ AteResult compute_ate(const Trajectory& gt, const Trajectory& est, const EvalOpt
   AteResult r = compute_ate(associate_and_align(gt, est, opt, formats));
   r.n_gt = gt.size();
   r.n_est = est.size();
+  return r;
+}
+
+std::vector<double> time_weights(const std::vector<TimeNs>& stamps_ns, double max_gap_s) {
+  std::vector<double> w(stamps_ns.size(), 0.0);
+  for (std::size_t k = 1; k < stamps_ns.size(); ++k) {
+    const double dt = to_seconds(stamps_ns[k] - stamps_ns[k - 1]);
+    if (dt <= 0.0 || dt > max_gap_s) continue;
+    w[k - 1] += 0.5 * dt;
+    w[k] += 0.5 * dt;
+  }
+  return w;
+}
+
+TimeWeightedAte compute_ate_time_weighted(const Trajectory& gt, const Trajectory& est,
+                                          const EvalOptions& opt, double max_gap_s,
+                                          StampFormats formats) {
+  // The association and its checks are compute_ate's; only the weights differ.
+  const AlignedPair pair = associate_and_align(gt, est, opt, formats);
+  std::vector<TimeNs> stamps;
+  std::vector<Eigen::Vector3d> pe, pg;
+  for (std::size_t k = 0; k < pair.assoc.size(); ++k) {
+    stamps.push_back(est[pair.assoc.est[k]].t_ns);
+    pe.push_back(est[pair.assoc.est[k]].p_w_b);
+    pg.push_back(gt[pair.assoc.gt[k]].p_w_b);
+  }
+  const std::vector<double> w = time_weights(stamps, max_gap_s);
+  TimeWeightedAte r;
+  r.alignment = align_positions_weighted(pe, pg, w, opt.align);
+  double sum = 0.0;
+  for (std::size_t k = 0; k < w.size(); ++k) {
+    if (w[k] <= 0.0) continue;
+    const Eigen::Vector3d p = r.alignment.scale * (r.alignment.R * pe[k]) + r.alignment.t;
+    sum += w[k] * (p - pg[k]).squaredNorm();
+    r.covered_s += w[k];
+    ++r.n;
+  }
+  r.rmse_m = std::sqrt(sum / r.covered_s);
   return r;
 }
 

@@ -108,6 +108,7 @@ nlohmann::json RunSummary::to_json() const {
                    {"stereo_offset_px", stereo_offset_px}};
   if (ate_rmse_m) j["ate_rmse_m"] = *ate_rmse_m;
   if (ate_std_m) j["ate_std_m"] = *ate_std_m;
+  if (ate_time_rmse_m) j["ate_time_rmse_m"] = *ate_time_rmse_m;
   if (path_length_m) j["gt_path_length_m"] = *path_length_m;
   if (first_pose_s) j["first_pose_s"] = *first_pose_s;
   if (coverage) j["coverage"] = *coverage;
@@ -198,6 +199,10 @@ RunSummary RunRecorder::finish(const Odometry& odometry, const nlohmann::json& e
         const auto ate = eval::compute_ate(*gt_, estimate_, eval::EvalOptions{});
         summary_.ate_rmse_m = ate.stats.rmse;
         summary_.ate_std_m = ate.stats.std;
+        summary_.ate_time_rmse_m =
+            eval::compute_ate_time_weighted(*gt_, estimate_, eval::EvalOptions{},
+                                            RunSummary::kCoverageMaxGapS)
+                .rmse_m;
       } catch (const InputError&) {
         // Too few associated poses: summary.json then has no ATE; poses says why.
       }

@@ -114,6 +114,14 @@ struct Alignment {
 Alignment align_positions(const std::vector<Eigen::Vector3d>& est,
                           const std::vector<Eigen::Vector3d>& gt, Align mode);
 
+/// Weighted Umeyama alignment: minimises sum_k w_k |gt_k - (s R est_k + t)|^2 (weighted means and
+/// cross-covariance, the same SVD and sign rule). Equal weights give align_positions' result.
+/// Weights must be non-negative with a positive sum; zero-weight pairs do not count. Throws
+/// InputError like align_positions (fewer than 3 weighted points, degenerate covariance).
+Alignment align_positions_weighted(const std::vector<Eigen::Vector3d>& est,
+                                   const std::vector<Eigen::Vector3d>& gt,
+                                   const std::vector<double>& weights, Align mode);
+
 /// Applies an alignment to poses: p' = s R p + t, q' = R q (evo scale() then transform()).
 Trajectory apply_alignment(const Trajectory& traj, const Alignment& a);
 
@@ -145,6 +153,27 @@ struct AteResult {
   std::vector<TimeNs> stamps_ns;  ///< estimate stamp of each pair (evo's timestamps array)
   std::size_t n_gt = 0, n_est = 0;
 };
+
+/// The time each pose of a stamp-sorted list stands for [s]: half the interval to each neighbour;
+/// an interval longer than max_gap_s is not covered (as RunSummary::coverage counts it) and gives
+/// nothing to either end. The weights sum to the covered time.
+std::vector<double> time_weights(const std::vector<TimeNs>& stamps_ns, double max_gap_s);
+
+/// ATE with every second of the estimate weighted alike instead of every pose: the same
+/// association, then the weighted alignment and a weighted RMSE with time_weights of the
+/// associated estimate stamps. The per-pose ATE (evo's) depends on the pose rate: an estimate with
+/// poses at 60 Hz in hovers and at 20 Hz in motion counts each hover second three times; this
+/// one does not (docs/evaluation.md, "Time-weighted ATE").
+struct TimeWeightedAte {
+  Alignment alignment;
+  double rmse_m = 0.0;     ///< sqrt(sum w e^2 / sum w) [m]
+  double covered_s = 0.0;  ///< sum of the weights [s]
+  std::size_t n = 0;       ///< associated poses with a positive weight
+};
+/// Throws InputError as compute_ate does, and when the covered time is zero.
+TimeWeightedAte compute_ate_time_weighted(const Trajectory& gt, const Trajectory& est,
+                                          const EvalOptions& opt, double max_gap_s,
+                                          StampFormats formats = {});
 
 /// Relative pose error over pairs (i, j) chosen on the aligned estimate as evo does
 /// (pairs_from_reference = false, all_pairs = false).

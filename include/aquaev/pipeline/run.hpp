@@ -42,6 +42,9 @@ struct RunSummary {
   std::uint64_t map_points = 0;          ///< landmarks in map.ply
   std::uint64_t map_points_dropped = 0;  ///< archived landmarks dropped (map_archive_max_points)
   std::optional<double> ate_rmse_m, ate_std_m;
+  /// The ATE with every second weighted alike (eval::compute_ate_time_weighted, gaps as for
+  /// coverage): the per-pose ATE depends on the pose rate, which follows the image motion.
+  std::optional<double> ate_time_rmse_m;
   std::optional<double> path_length_m;  ///< of the ground truth, when given
   /// Data time from the start of the recording (the source's first stamp) to the first estimated
   /// pose [s]; none without a pose.

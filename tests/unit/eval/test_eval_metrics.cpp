@@ -294,6 +294,100 @@ TEST(EvalStats, MatchNumpyConventions) {
   EXPECT_EQ(compute_stats({}).n, 0U);
 }
 
+TEST(EvalAlignWeighted, EqualWeightsGiveTheUnweightedUmeyama) {
+  // Noisy points, so the optimum is not exact and both solvers must find the same one.
+  const Trajectory gt = smooth_path(200);
+  const Trajectory est = transformed(gt, 1.7, some_rotation(), Eigen::Vector3d(1, 2, 3));
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0.0, 0.05);
+  std::vector<Eigen::Vector3d> pe, pg;
+  for (std::size_t k = 0; k < gt.size(); ++k) {
+    pe.push_back(est[k].p_w_b + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    pg.push_back(gt[k].p_w_b);
+  }
+  for (Align mode : {Align::kSe3, Align::kSim3}) {
+    const Alignment a = align_positions(pe, pg, mode);
+    const Alignment w = align_positions_weighted(pe, pg, std::vector<double>(pe.size(), 0.3), mode);
+    EXPECT_NEAR((a.R - w.R).norm(), 0.0, 1e-9) << to_string(mode);
+    EXPECT_NEAR((a.t - w.t).norm(), 0.0, 1e-9) << to_string(mode);
+    EXPECT_NEAR(a.scale, w.scale, 1e-9) << to_string(mode);
+  }
+}
+
+TEST(EvalAlignWeighted, ZeroWeightsIgnoreOutliersAndBadWeightsAreInputErrors) {
+  const Trajectory gt = smooth_path(100);
+  const Eigen::Matrix3d R = some_rotation();
+  const Eigen::Vector3d t(-1.0, 0.5, 2.0);
+  const Trajectory est = transformed(gt, 2.0, R, t);
+  std::vector<Eigen::Vector3d> pe, pg;
+  std::vector<double> w;
+  for (std::size_t k = 0; k < gt.size(); ++k) {
+    pe.push_back(est[k].p_w_b);
+    pg.push_back(gt[k].p_w_b);
+    w.push_back(k % 10 == 0 ? 0.0 : 1.0 + 0.01 * static_cast<double>(k));
+    if (k % 10 == 0) pe.back() += Eigen::Vector3d(5, -5, 5);  // outliers with no weight
+  }
+  const Alignment a = align_positions_weighted(pe, pg, w, Align::kSim3);
+  EXPECT_NEAR((a.R - R).norm(), 0.0, 1e-9);
+  EXPECT_NEAR((a.t - t).norm(), 0.0, 1e-9);
+  EXPECT_NEAR(a.scale, 2.0, 1e-9);
+  w[3] = -1.0;
+  EXPECT_THROW(align_positions_weighted(pe, pg, w, Align::kSe3), InputError);
+  EXPECT_THROW(align_positions_weighted(pe, pg, std::vector<double>(pe.size(), 0.0), Align::kSe3),
+               InputError);
+  EXPECT_THROW(align_positions_weighted(pe, pg, {1.0}, Align::kSe3), InputError);
+}
+
+TEST(EvalTimeWeights, HalfIntervalsAndGapsCoverNothing) {
+  const std::vector<TimeNs> t{0, 100 * kMs, 200 * kMs, 1000 * kMs, 1100 * kMs};
+  const std::vector<double> w = time_weights(t, 0.5);
+  ASSERT_EQ(w.size(), 5U);
+  EXPECT_NEAR(w[0], 0.05, 1e-12);
+  EXPECT_NEAR(w[1], 0.10, 1e-12);
+  EXPECT_NEAR(w[2], 0.05, 1e-12);  // the 0.8 s gap after it is not covered
+  EXPECT_NEAR(w[3], 0.05, 1e-12);
+  EXPECT_NEAR(w[4], 0.05, 1e-12);
+  EXPECT_TRUE(time_weights({}, 0.5).empty());
+  EXPECT_THAT(time_weights({5 * kMs}, 0.5), ElementsAre(0.0));
+}
+
+TEST(EvalAteTimeWeighted, DoesNotDependOnThePoseRate) {
+  // 2 s of ground truth at 100 Hz. The estimate has a constant error of 1 cm in the first second,
+  // sampled at 100 Hz, and 4 cm in the second, sampled at 10 Hz: the per-pose RMSE is dominated
+  // by the densely sampled second, the time-weighted one counts both seconds alike.
+  const Trajectory gt = smooth_path(201);
+  Trajectory est;
+  for (std::size_t k = 0; k < gt.size(); ++k) {
+    const bool first = k < 100;
+    if (!first && k % 10 != 0) continue;
+    PoseStamped p = gt[k];
+    p.p_w_b += Eigen::Vector3d(0, 0, first ? 0.01 : 0.04);
+    est.push_back(p);
+  }
+  EvalOptions opt;
+  opt.align = Align::kNone;
+  const AteResult ate = compute_ate(gt, est, opt);
+  const TimeWeightedAte tw = compute_ate_time_weighted(gt, est, opt, 0.5);
+  EXPECT_NEAR(ate.stats.rmse, std::sqrt((100 * 1e-4 + 11 * 16e-4) / 111), 1e-9);
+  // Weights: 1 s at 1 cm (less the half step into the sparse part), 1 s at 4 cm.
+  EXPECT_NEAR(tw.covered_s, 2.0, 1e-9);
+  const double w_first = 0.995, w_second = 1.005;
+  EXPECT_NEAR(tw.rmse_m, std::sqrt((w_first * 1e-4 + w_second * 16e-4) / 2.0), 1e-9);
+  EXPECT_EQ(tw.n, est.size());
+  // Resampling the estimate uniformly changes the per-pose figure, not the time-weighted one
+  // (a constant offset per second: the same errors at every rate).
+  Trajectory uniform;
+  for (std::size_t k = 0; k < gt.size(); k += 10) {
+    PoseStamped p = gt[k];
+    p.p_w_b += Eigen::Vector3d(0, 0, k < 100 ? 0.01 : 0.04);
+    uniform.push_back(p);
+  }
+  const TimeWeightedAte tu = compute_ate_time_weighted(gt, uniform, opt, 0.5);
+  EXPECT_NEAR(tu.rmse_m, std::sqrt((0.95 * 1e-4 + 1.05 * 16e-4) / 2.0), 1e-9);
+  EXPECT_NEAR(tu.rmse_m, tw.rmse_m, 1e-3);  // only the boundary half-steps differ
+  EXPECT_GT(std::abs(compute_ate(gt, uniform, opt).stats.rmse - ate.stats.rmse), 0.005);
+}
+
 TEST(EvalRpe, PairsFollowEvoConsecutiveRules) {
   Trajectory line;
   for (int i = 0; i < 10; ++i) {

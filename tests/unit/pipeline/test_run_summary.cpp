@@ -20,8 +20,11 @@ TEST(RunSummary, JsonHoldsTheFiguresAndTheRightCameraEstimate) {
   EXPECT_DOUBLE_EQ(j.at("stereo_offset_px").get<double>(), -0.75);
   // Without ground truth and before a pose, these are absent rather than zero.
   EXPECT_FALSE(j.contains("ate_rmse_m"));
+  EXPECT_FALSE(j.contains("ate_time_rmse_m"));
   EXPECT_FALSE(j.contains("first_pose_s"));
   EXPECT_FALSE(j.contains("coverage"));
   s.ate_rmse_m = 0.02;
   EXPECT_DOUBLE_EQ(s.to_json().at("ate_rmse_m").get<double>(), 0.02);
+  s.ate_time_rmse_m = 0.025;
+  EXPECT_DOUBLE_EQ(s.to_json().at("ate_time_rmse_m").get<double>(), 0.025);
 }

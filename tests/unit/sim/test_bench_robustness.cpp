@@ -70,6 +70,13 @@ TEST(BenchRobustness, ReadRunAppliesTheFailureRule) {
   EXPECT_EQ(a.failures.size(), 1u);
   EXPECT_DOUBLE_EQ(*a.first_pose_s, 0.35);
   EXPECT_DOUBLE_EQ(a.wall_s, 12.5);
+  EXPECT_FALSE(a.ate_time_pct());  // an older summary.json without the time-weighted ATE
+  auto with_time = summary(0.02, 4.0, 0.95, 0);
+  with_time["ate_time_rmse_m"] = 0.03;
+  fake_run(root / "a2", 0, with_time, false);
+  const auto a2 = read_robust_run(root / "a2", 5, Mode::kImu, 0.5, 0.0).ate_time_pct();
+  ASSERT_TRUE(a2);
+  EXPECT_NEAR(*a2, 0.75, 1e-12);
   // Low coverage fails (threshold is an option).
   fake_run(root / "b", 0, summary(0.02, 4.0, 0.4, 0), false);
   EXPECT_TRUE(read_robust_run(root / "b", 5, Mode::kImu, 0.5, 0.0).failed);
@@ -107,6 +114,7 @@ TEST(BenchRobustness, ModeStatsCountFailuresAndReinitsSeparately) {
     r.present = true;
     r.failed = failed;
     r.ate_rmse_m = ate_pct / 100.0;
+    r.ate_time_rmse_m = 2.0 * ate_pct / 100.0;
     r.path_length_m = 1.0;
     r.reinitialisations = reinit;
     r.coverage = failed ? 0.2 : 0.9;
@@ -127,12 +135,16 @@ TEST(BenchRobustness, ModeStatsCountFailuresAndReinitsSeparately) {
   EXPECT_NEAR(s.ate_pct_median, 0.4, 1e-12);
   EXPECT_NEAR(s.ate_pct_p90, 0.56, 1e-12);
   EXPECT_NEAR(s.ate_pct_max, 0.6, 1e-12);
+  EXPECT_NEAR(s.ate_time_pct_median, 0.8, 1e-12);
+  EXPECT_NEAR(s.ate_time_pct_p90, 1.12, 1e-12);
+  EXPECT_NEAR(s.ate_time_pct_max, 1.2, 1e-12);
   EXPECT_NEAR(s.coverage_median, 0.9, 1e-12);
   EXPECT_EQ(mode_stats(runs, Mode::kEventsOnly).runs, 1);
   const auto j = s.to_json();
   for (const char* k :
        {"runs", "failures", "reinitialisations", "runs_with_reinit", "ate_pct_median",
-        "ate_pct_p90", "ate_pct_max", "first_pose_s_median", "coverage_median"}) {
+        "ate_pct_p90", "ate_pct_max", "ate_time_pct_median", "ate_time_pct_p90", "ate_time_pct_max",
+        "first_pose_s_median", "coverage_median"}) {
     EXPECT_TRUE(j.contains(k)) << k;
   }
   EXPECT_TRUE(mode_stats({}, Mode::kImu).to_json()["ate_pct_median"].is_null());
