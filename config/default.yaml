@@ -208,6 +208,10 @@ backend:
     scale: true
     scale_sigma: 0.01
     max_scale: 0.04
+  motion_prior:
+    enabled: true
+    acc_sigma: 0.1
+    angular_acc_sigma: 0.07
 pipeline:
   serial: false
   min_events_per_frame: 200

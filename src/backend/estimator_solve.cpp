@@ -117,6 +117,18 @@ std::vector<Estimator::GaugeFactor> Estimator::make_gauge(Frame& f) const {
   return out;
 }
 
+std::unique_ptr<ceres::CostFunction> Estimator::smooth_motion(const Frame& a, const Frame& b,
+                                                              const Frame& c) const {
+  const auto& o = opt_.motion_prior;
+  if (opt_.use_imu || !o.enabled) return nullptr;
+  const double dt1 = to_seconds(b.t_ns - a.t_ns), dt2 = to_seconds(c.t_ns - b.t_ns);
+  if (!(dt1 > 0.0) || !(dt2 > 0.0)) return nullptr;
+  // A random walk of the velocity: over the mean interval its change has sigma x sqrt(interval).
+  const double root = std::sqrt(0.5 * (dt1 + dt2));
+  return std::make_unique<SmoothMotionFactor>(dt1, dt2, 1.0 / (o.acc_sigma * root),
+                                              1.0 / (o.angular_acc_sigma * root));
+}
+
 // ---- solve
 // ---------------------------------------------------------------------------------------
 void Estimator::solve(FrameResult& res, bool motion_only) {
@@ -183,6 +195,17 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
       problem.SetParameterBlockConstant(f->pose);
       if (imu_active_ && f.get() != free_sb) problem.SetParameterBlockConstant(f->sb);
     }
+  }
+  // Smooth motion without an IMU (MotionPriorOptions); the local step keeps the one factor that
+  // moves (the newest frame's).
+  for (std::size_t k = motion_only ? std::max<std::size_t>(window_.size(), 2) - 1 : 2;
+       k < window_.size(); ++k) {
+    if (k < 2) continue;
+    auto cost = smooth_motion(*window_[k - 2], *window_[k - 1], *window_[k]);
+    if (!cost) continue;
+    owned.push_back(std::move(cost));
+    problem.AddResidualBlock(owned.back().get(), nullptr, window_[k - 2]->pose,
+                             window_[k - 1]->pose, window_[k]->pose);
   }
   if (!motion_only && !prior_ && have_gauge_) {
     for (auto& g : make_gauge(*window_.front())) {

@@ -135,6 +135,12 @@ void Estimator::marginalize_oldest() {
       }
     }
     Frame& next = *window_[1];
+    if (window_.size() >= 3) {  // the smooth-motion factor that touches the oldest frame
+      if (auto cost = smooth_motion(old, next, *window_[2])) {
+        owned.push_back(std::move(cost));
+        m.add(owned.back().get(), nullptr, {old.pose, next.pose, window_[2]->pose});
+      }
+    }
     if (imu_active_ && next.pre && next.pre->dt() > 0.0) {
       owned.push_back(std::make_unique<ImuFactor>(next.pre.get(), gravity()));
       m.add(owned.back().get(), nullptr, {old.pose, old.sb, next.pose, next.sb});

@@ -233,6 +233,38 @@ bool PosePriorFactor::Evaluate(double const* const* parameters, double* residual
   return true;
 }
 
+// ---- SmoothMotionFactor
+// ---------------------------------------------------------------------------
+SmoothMotionFactor::SmoothMotionFactor(double dt1_s, double dt2_s, double w_p, double w_r)
+    : dt1_(dt1_s), dt2_(dt2_s), w_p_(w_p), w_r_(w_r) {}
+
+bool SmoothMotionFactor::Evaluate(double const* const* parameters, double* residuals,
+                                  double** jacobians) const {
+  const PoseView A(parameters[0]), B(parameters[1]), C(parameters[2]);
+  const Eigen::Quaterniond q_ab = A.q.conjugate() * B.q, q_bc = B.q.conjugate() * C.q;
+  const Vec3 phi1 = so3::log(q_ab), phi2 = so3::log(q_bc);
+  Eigen::Map<Eigen::Matrix<double, 6, 1>> r(residuals);
+  r.head<3>() = w_p_ * ((C.p - B.p) / dt2_ - (B.p - A.p) / dt1_);
+  r.tail<3>() = w_r_ * (phi2 / dt2_ - phi1 / dt1_);
+  if (!jacobians) return true;
+  // d Log(R_i^T R_j) / d theta_j = Jr^-1(phi), / d theta_i = -Jr^-1(phi) R_ij^T.
+  const Mat3 J1 = so3::right_jacobian_inv(phi1), J2 = so3::right_jacobian_inv(phi2);
+  const Mat3 R_ab_t = q_ab.toRotationMatrix().transpose();
+  const Mat3 R_bc_t = q_bc.toRotationMatrix().transpose();
+  const Mat3 I = Mat3::Identity();
+  auto fill = [&](int k, double dp, const Mat3& dr) {
+    if (!jacobians[k]) return;
+    RowMap<6, 7> J(jacobians[k]);
+    J.setZero();
+    J.block<3, 3>(0, 0) = w_p_ * dp * I;
+    J.block<3, 3>(3, 3) = w_r_ * dr;
+  };
+  fill(0, 1.0 / dt1_, (J1 * R_ab_t) / dt1_);
+  fill(1, -1.0 / dt2_ - 1.0 / dt1_, (-J2 * R_bc_t) / dt2_ - J1 / dt1_);
+  fill(2, 1.0 / dt2_, J2 / dt2_);
+  return true;
+}
+
 // ---- YawPositionPriorFactor / BiasPriorFactor
 // -----------------------------------------------------------------------
 YawPositionPriorFactor::YawPositionPriorFactor(const Eigen::Vector3d& p0,

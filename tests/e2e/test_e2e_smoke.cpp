@@ -173,6 +173,25 @@ TEST_F(SmokeData, StereoOnlyTracksToTheEnd) {
   EXPECT_LT(ate.stats.rmse, kStereoOnlyAteBound * len);
 }
 
+/// backend.motion_prior (events only): on the time-surface tracks of smoke the smooth-motion
+/// prior must give a better estimate than the window alone (docs/backend.md, "Smooth motion
+/// without an IMU").
+TEST_F(SmokeData, StereoOnlySmoothMotionPriorHelps) {
+  pipeline::Config config;
+  config.backend.use_imu = false;
+  const auto ate = [&](bool prior) {
+    config.backend.motion_prior.enabled = prior;
+    const RunResult r = run(config);
+    const double a = eval::compute_ate(*gt_, r.estimate, eval::EvalOptions{}).stats.rmse;
+    std::printf("smoke (events only), motion prior %s: ATE rmse %.4f m, re-initialisations %d\n",
+                prior ? "on" : "off", a, r.reinitialisations);
+    return a;
+  };
+  const double off = ate(false);
+  const double on = ate(true);
+  EXPECT_LT(on, off);
+}
+
 /// pipeline.frame_min_flow_px: a packet is tracked when the image has moved about that much since
 /// the last frame (this sequence moves about 0.5 px per 60 Hz packet by its surface's normal
 /// speed), and at least every frame_max_interval_s; 0 tracks every packet.

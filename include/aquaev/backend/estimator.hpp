@@ -218,6 +218,10 @@ class Estimator {
   /// only, its whole pose; with the IMU active, its position and yaw (roll and pitch follow
   /// gravity) and the bias prior.
   [[nodiscard]] std::vector<GaugeFactor> make_gauge(Frame& f) const;
+  /// The smooth-motion factor of three consecutive window frames (MotionPriorOptions); none with
+  /// the IMU, when disabled, or for frames not in time order.
+  [[nodiscard]] std::unique_ptr<ceres::CostFunction> smooth_motion(const Frame& a, const Frame& b,
+                                                                   const Frame& c) const;
   void remove_unobserved();
   void marginalize_oldest();
   void drop_frame(std::size_t index);

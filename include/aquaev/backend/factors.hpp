@@ -148,6 +148,20 @@ class PosePriorFactor final : public ceres::SizedCostFunction<6, 7> {
   Eigen::Matrix<double, 6, 1> w_;
 };
 
+/// Smooth motion of three poses a, b, c at times t_a < t_b < t_c (MotionPriorOptions): the change
+/// of the finite-difference velocity and of the body turn rate between the two intervals,
+/// r = [w_p ((p_c - p_b) / dt2 - (p_b - p_a) / dt1); w_r (Log(R_b^T R_c) / dt2 -
+/// Log(R_a^T R_b) / dt1)]. Jacobians for p <- p + dp, R <- R Exp(theta).
+class SmoothMotionFactor final : public ceres::SizedCostFunction<6, 7, 7, 7> {
+ public:
+  SmoothMotionFactor(double dt1_s, double dt2_s, double w_p, double w_r);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  double dt1_, dt2_, w_p_, w_r_;
+};
+
 /// Gauge of the visual-inertial window: position and world yaw of one pose, roll and pitch left to
 /// gravity. r = [W_p (p - p0); w_yaw * e_z], e = Log(R R0^T) (world-frame rotation error);
 /// d e / d theta = Jl^-1(e) R for R <- R Exp(theta).

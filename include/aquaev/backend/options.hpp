@@ -352,6 +352,29 @@ struct StereoCalibOptions {
   friend bool operator==(const StereoCalibOptions&, const StereoCalibOptions&) = default;
 };
 
+/// A smooth-motion prior for stereo-events-only runs (docs/backend.md, "Smooth motion without
+/// an IMU"): a vehicle's velocity and turn rate change gradually, so every three consecutive
+/// window frames get a factor on the change of their finite-difference velocity and body turn
+/// rate, as a random walk of the velocity: over frames dt1 and dt2 apart the change has the
+/// standard deviation acc_sigma x sqrt((dt1 + dt2) / 2) (likewise the turn rate). It stands in for
+/// the IMU's motion model; with the IMU (backend.use_imu) it is never used.
+struct MotionPriorOptions {
+  bool enabled = true;
+  /// Random walk of the velocity [m/s^2/sqrt(Hz)]: 0.1 lets a survey vehicle change its speed by
+  /// 0.045 m/s (1 sigma) within 0.2 s and 0.1 m/s within a second.
+  double acc_sigma = 0.1;
+  /// Random walk of the body turn rate [rad/s^2/sqrt(Hz)]: 0.07 is 1.8 deg/s within 0.2 s.
+  double angular_acc_sigma = 0.07;
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled);
+    v("acc_sigma", acc_sigma, params::positive());
+    v("angular_acc_sigma", angular_acc_sigma, params::positive());
+  }
+  friend bool operator==(const MotionPriorOptions&, const MotionPriorOptions&) = default;
+};
+
 /// Everything the back end reads (configuration section `backend`).
 struct BackendOptions {
   bool use_imu = true;  ///< false: stereo events only (constant-velocity/PnP prediction)
@@ -364,6 +387,7 @@ struct BackendOptions {
   CovarianceOptions covariance;
   ZuptOptions zupt;
   StereoCalibOptions stereo_calib;
+  MotionPriorOptions motion_prior;
 
   template <class V>
   void visit(V& v) {
@@ -377,6 +401,7 @@ struct BackendOptions {
     v.section("covariance", covariance);
     v.section("zupt", zupt);
     v.section("stereo_calib", stereo_calib);
+    v.section("motion_prior", motion_prior);
   }
   friend bool operator==(const BackendOptions&, const BackendOptions&) = default;
 };

@@ -298,3 +298,33 @@ TEST(test_backend_factors, MarginalizationPriorEqualsSchurComplementAndJacobianC
   const Eigen::MatrixXd got = prior->J.transpose() * prior->J;
   EXPECT_NEAR((got - schur).norm(), 0.0, 1e-6 * schur.norm());
 }
+
+TEST(test_backend_factors, SmoothMotionJacobiansMatchNumerical) {
+  const auto A = pose({0.0, 0.0, 1.0}, rot(0.1, -0.05, 0.3));
+  const auto B = pose({0.05, 0.01, 1.02}, rot(0.12, -0.02, 0.35));
+  const auto C = pose({0.09, 0.03, 0.99}, rot(0.16, -0.04, 0.42));
+  SmoothMotionFactor f(0.2, 0.15, 3.0, 5.0);
+  check_jacobians(f, {A, B, C}, 1e-5);
+}
+
+TEST(test_backend_factors, SmoothMotionIsZeroAtConstantVelocityAndTurnRate) {
+  // Constant world velocity and a constant body turn rate: no residual, whatever the intervals.
+  const Eigen::Vector3d v(0.2, -0.1, 0.05), w(0.1, 0.3, -0.2);
+  const double dt1 = 0.2, dt2 = 0.35;
+  const Eigen::Quaterniond q0 = rot(0.3, 0.1, -0.2);
+  const auto A = pose({1, 2, 3}, q0);
+  const auto B = pose(Eigen::Vector3d(1, 2, 3) + v * dt1, q0 * so3::exp_quat(w * dt1));
+  const auto C =
+      pose(Eigen::Vector3d(1, 2, 3) + v * (dt1 + dt2), q0 * so3::exp_quat(w * (dt1 + dt2)));
+  SmoothMotionFactor f(dt1, dt2, 10.0, 10.0);
+  const double* params[3] = {A.data(), B.data(), C.data()};
+  double r[6];
+  ASSERT_TRUE(f.Evaluate(params, r, nullptr));
+  for (double x : r) EXPECT_NEAR(x, 0.0, 1e-12);
+  // A velocity change of 0.1 m/s along x between the intervals shows as w_p x 0.1.
+  auto C2 = C;
+  C2[0] += 0.1 * dt2;
+  const double* params2[3] = {A.data(), B.data(), C2.data()};
+  ASSERT_TRUE(f.Evaluate(params2, r, nullptr));
+  EXPECT_NEAR(r[0], 10.0 * 0.1, 1e-12);
+}
