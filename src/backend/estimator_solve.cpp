@@ -286,6 +286,10 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
   so.max_num_iterations = opt_.solver.max_iterations;
   so.max_solver_time_in_seconds = std::max(solve_budget_left_s(res), 1e-4);
   so.num_threads = opt_.solver.num_threads;
+  // With bounds (the inverse depths, the right camera's correction) Ceres' trust region runs a
+  // projected Armijo line search on every step; its default cubic interpolation evaluates the
+  // full gradient (every Jacobian) at the trial point, quadratic only the cost.
+  so.line_search_interpolation_type = ceres::QUADRATIC;
   so.logging_type = ceres::SILENT;
   so.minimizer_progress_to_stdout = false;
   ceres::Solver::Summary summary;
