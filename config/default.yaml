@@ -210,8 +210,8 @@ backend:
     max_scale: 0.04
   motion_prior:
     enabled: true
-    acc_sigma: 0.1
-    angular_acc_sigma: 0.07
+    acc_sigma: 0.3
+    angular_acc_sigma: 0.2
 pipeline:
   serial: false
   min_events_per_frame: 200

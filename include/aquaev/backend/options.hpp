@@ -360,11 +360,13 @@ struct StereoCalibOptions {
 /// the IMU's motion model; with the IMU (backend.use_imu) it is never used.
 struct MotionPriorOptions {
   bool enabled = true;
-  /// Random walk of the velocity [m/s^2/sqrt(Hz)]: 0.1 lets a survey vehicle change its speed by
-  /// 0.045 m/s (1 sigma) within 0.2 s and 0.1 m/s within a second.
-  double acc_sigma = 0.1;
-  /// Random walk of the body turn rate [rad/s^2/sqrt(Hz)]: 0.07 is 1.8 deg/s within 0.2 s.
-  double angular_acc_sigma = 0.07;
+  /// Random walk of the velocity [m/s^2/sqrt(Hz)]: 0.3 lets a vehicle change its speed by
+  /// 0.13 m/s (1 sigma) within 0.2 s and 0.3 m/s within a second. Stiffer (0.1) was better on
+  /// the survey motion of the randomised benchmark but three times worse on agile motion
+  /// (uwe-sim S08); docs/backend.md.
+  double acc_sigma = 0.3;
+  /// Random walk of the body turn rate [rad/s^2/sqrt(Hz)]: 0.2 is 5 deg/s within 0.2 s.
+  double angular_acc_sigma = 0.2;
 
   template <class V>
   void visit(V& v) {

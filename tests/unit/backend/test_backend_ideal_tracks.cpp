@@ -29,8 +29,8 @@ sim::IdealRunResult run(double noise_px, bool use_imu, bool motion_prior = true)
 
 TEST(test_backend_ideal_tracks, StereoOnlyIsExactOnNoiseFreeTracks) {
   // The window alone is exact. The smooth-motion prior (on by default) is a model of the motion:
-  // where smoke accelerates and turns it pulls a little against exact tracks (measured 1.2 mm,
-  // 0.57 % of the 0.21 m path), the price of smoothing real tracks (docs/backend.md).
+  // where smoke accelerates and turns it pulls a little against exact tracks (measured 0.26 mm,
+  // 0.12 % of the 0.21 m path), the price of smoothing real tracks (docs/backend.md).
   const sim::IdealRunResult r = run(0.0, false, false);
   EXPECT_EQ(r.reinitialisations, 0);
   EXPECT_GE(r.poses, r.frames - 1);
@@ -53,7 +53,8 @@ TEST(test_backend_ideal_tracks, SmoothMotionPriorBoundedOnNoisyIdealTracks) {
   // Events only, 1 px of white noise on every track. The smooth-motion prior (MotionPriorOptions)
   // is for the correlated errors of time-surface tracks (SmokeData.StereoOnlySmoothMotionPrior-
   // Helps); on white noise it has little to remove and smoke turns, so it may cost a little but
-  // no more than a tenth (measured 6.67 -> 6.94 mm with the default; docs/backend.md).
+  // no more than a tenth (measured 6.67 -> 6.48 mm with the default, 6.94 with acc_sigma 0.1;
+  // docs/backend.md).
   const sim::IdealRunResult off = run(1.0, false, false);
   const sim::IdealRunResult on = run(1.0, false, true);
   EXPECT_EQ(on.reinitialisations, 0);
