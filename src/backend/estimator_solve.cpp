@@ -198,9 +198,8 @@ void Estimator::solve(FrameResult& res, bool motion_only) {
   }
   // Smooth motion without an IMU (MotionPriorOptions); the local step keeps the one factor that
   // moves (the newest frame's).
-  for (std::size_t k = motion_only ? std::max<std::size_t>(window_.size(), 2) - 1 : 2;
-       k < window_.size(); ++k) {
-    if (k < 2) continue;
+  const std::size_t first_triple_end = motion_only ? window_.size() - 1 : 2;
+  for (std::size_t k = std::max<std::size_t>(first_triple_end, 2); k < window_.size(); ++k) {
     auto cost = smooth_motion(*window_[k - 2], *window_[k - 1], *window_[k]);
     if (!cost) continue;
     owned.push_back(std::move(cost));

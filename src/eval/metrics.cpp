@@ -302,8 +302,8 @@ ErrorStats compute_stats(const std::vector<double>& e) {
   return s;
 }
 
-AlignedPair associate_and_align(const Trajectory& gt, const Trajectory& est, const EvalOptions& opt,
-                                StampFormats formats) {
+static Association associate_checked(const Trajectory& gt, const Trajectory& est,
+                                     const EvalOptions& opt, StampFormats formats) {
   if (gt.empty()) throw InputError("ground-truth trajectory has no poses");
   if (est.empty()) throw InputError("estimated trajectory has no poses");
   if (!std::isfinite(opt.t_max_diff_s) || opt.t_max_diff_s < 0.0) {
@@ -311,11 +311,10 @@ AlignedPair associate_and_align(const Trajectory& gt, const Trajectory& est, con
         fmt::format("t_max_diff must be a non-negative number, got {}", opt.t_max_diff_s));
   }
   if (!std::isfinite(opt.t_offset_s)) throw InputError("t_offset must be a finite number");
-  AlignedPair out;
-  out.assoc =
+  Association assoc =
       associate(gt, est, opt.t_max_diff_s, opt.t_offset_s,
                 opt.exact_stamps ? StampArithmetic::kExactNs : StampArithmetic::kEvo, formats);
-  if (out.assoc.size() == 0) {
+  if (assoc.size() == 0) {
     throw InputError(fmt::format(
         "no matching timestamps between ground truth ({} poses, {:.3f}..{:.3f} s) and estimate "
         "({} poses, {:.3f}..{:.3f} s) with max. difference {} s and offset {} s",
@@ -323,10 +322,17 @@ AlignedPair associate_and_align(const Trajectory& gt, const Trajectory& est, con
         to_seconds(est.front().t_ns), to_seconds(est.back().t_ns), opt.t_max_diff_s,
         opt.t_offset_s));
   }
-  if (out.assoc.size() < kMinAssociated) {
+  if (assoc.size() < kMinAssociated) {
     throw InputError(fmt::format("only {} associated pose(s) (at least {} are needed)",
-                                 out.assoc.size(), kMinAssociated));
+                                 assoc.size(), kMinAssociated));
   }
+  return assoc;
+}
+
+AlignedPair associate_and_align(const Trajectory& gt, const Trajectory& est, const EvalOptions& opt,
+                                StampFormats formats) {
+  AlignedPair out;
+  out.assoc = associate_checked(gt, est, opt, formats);
   out.gt.reserve(out.assoc.size());
   out.est.reserve(out.assoc.size());
   std::vector<Eigen::Vector3d> pg, pe;
@@ -375,14 +381,15 @@ std::vector<double> time_weights(const std::vector<TimeNs>& stamps_ns, double ma
 TimeWeightedAte compute_ate_time_weighted(const Trajectory& gt, const Trajectory& est,
                                           const EvalOptions& opt, double max_gap_s,
                                           StampFormats formats) {
-  // The association and its checks are compute_ate's; only the weights differ.
-  const AlignedPair pair = associate_and_align(gt, est, opt, formats);
+  // The association and its checks are compute_ate's; only the weights differ. No unweighted
+  // alignment: associate_checked, not associate_and_align.
+  const Association assoc = associate_checked(gt, est, opt, formats);
   std::vector<TimeNs> stamps;
   std::vector<Eigen::Vector3d> pe, pg;
-  for (std::size_t k = 0; k < pair.assoc.size(); ++k) {
-    stamps.push_back(est[pair.assoc.est[k]].t_ns);
-    pe.push_back(est[pair.assoc.est[k]].p_w_b);
-    pg.push_back(gt[pair.assoc.gt[k]].p_w_b);
+  for (std::size_t k = 0; k < assoc.size(); ++k) {
+    stamps.push_back(est[assoc.est[k]].t_ns);
+    pe.push_back(est[assoc.est[k]].p_w_b);
+    pg.push_back(gt[assoc.gt[k]].p_w_b);
   }
   const std::vector<double> w = time_weights(stamps, max_gap_s);
   TimeWeightedAte r;
