@@ -67,6 +67,10 @@ FrameOutput Odometry::process(const StereoEventPacket& packet) {
   FrameOutput out;
   out.t_ns = packet.t_ref_ns;
   out.metric = std::numeric_limits<double>::quiet_NaN();
+  // A packet that does not become a frame reports where the estimator stands (a frame replaces
+  // this with its own output).
+  out.backend.state = estimator_.state();
+  out.backend.reinitialisations = estimator_.stats().reinitialisations;
   integrate_events(packet, out);
   out.events_ms = elapsed_ms(start);
   const auto t_speed = std::chrono::steady_clock::now();

@@ -218,6 +218,32 @@ TEST_F(SmokeData, FrameRateFollowsTheImageMotion) {
   EXPECT_LT(ate.stats.rmse, kImuWholeAteBound * len);
 }
 
+/// Packets that do not become frames (the frame rate follows the image motion) report where the
+/// estimator stands, not a default "initialising" with no re-initialisation (diagnostics.csv and
+/// the live node's state read them).
+TEST_F(SmokeData, PacketsBetweenFramesReportTheEstimatorState) {
+  pipeline::Config config;
+  config.pipeline.serial = true;
+  pipeline::Odometry odometry(config, sim_->rig());
+  auto state = backend::TrackingState::kInitializing;
+  int reinitialisations = 0, between = 0, tracking_between = 0;
+  for (const auto& p : *packets_) {
+    const auto f = odometry.process(p);
+    if (f.tracked) {
+      state = f.backend.state;
+      reinitialisations = f.backend.reinitialisations;
+      continue;
+    }
+    ++between;
+    EXPECT_EQ(f.backend.state, state) << "packet at " << f.t_ns;
+    EXPECT_EQ(f.backend.reinitialisations, reinitialisations) << "packet at " << f.t_ns;
+    tracking_between += f.backend.state == backend::TrackingState::kTracking ? 1 : 0;
+  }
+  std::printf("smoke: %d packets between frames, %d of them while tracking\n", between,
+              tracking_between);
+  EXPECT_GT(tracking_between, 0);
+}
+
 TEST_F(SmokeData, SerialModeIsDeterministic) {
   const RunResult a = run(pipeline::Config{});
   const RunResult b = run(pipeline::Config{});
