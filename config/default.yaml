@@ -221,6 +221,9 @@ pipeline:
   metric_every_frame: true
   bayes_opt_on_reinit: true
   image_speed_window_ms: 300.0
+  image_speed_max_window_ms: 1200.0
+  imu_change_window_s: 0.25
+  imu_change_chi2: 16.27
   image_speed_step: 2
   image_speed_min_samples: 50
   hold_when_still: true

@@ -2,6 +2,7 @@
 aquaev_add_library(pipeline
   SOURCES
     odometry.cpp
+    imu_change.cpp
     map_archive.cpp
   DEPS aquaev::core aquaev::representation aquaev::frontend aquaev::backend
 )

@@ -43,6 +43,14 @@ Config effective_config(Config config) {
   return config;
 }
 
+namespace {
+ImuNoise scaled_noise(ImuNoise noise, double scale) {
+  noise.acc_noise_density *= scale;
+  noise.gyro_noise_density *= scale;
+  return noise;
+}
+}  // namespace
+
 Odometry::Odometry(const Config& config, const StereoRig& rig)
     : config_(effective_config(config)),
       rig_(rig),
@@ -55,7 +63,9 @@ Odometry::Odometry(const Config& config, const StereoRig& rig)
       metric_(config_.representation.metric),
       frontend_(config_.frontend, rig),
       estimator_(rig, config_.backend),
-      archive_(static_cast<std::size_t>(config_.pipeline.map_archive_max_points)) {
+      archive_(static_cast<std::size_t>(config_.pipeline.map_archive_max_points)),
+      imu_change_(scaled_noise(rig.imu, config_.backend.imu.noise_scale),
+                  config_.pipeline.imu_change_window_s, config_.pipeline.imu_change_chi2) {
   // Fixed-tau mode (the ablation baselines): no stage 1, no stage 2.
   if (!config_.pipeline.adaptive_tau) tau_->freeze();
 }
@@ -152,6 +162,28 @@ void Odometry::measure_image_speed(TimeNs t_ref_ns) {
   const auto v = ts_left_.normal_speed(t_ref_ns, o.image_speed_window_ms, o.image_speed_step,
                                        o.image_speed_min_samples);
   image_speed_px_s_ = v ? v->median_px_s : -1.0;
+  if (v) {
+    sparse_motion_ = false;
+  } else if (config_.backend.use_imu &&
+             o.image_speed_max_window_ms >= 2.0 * o.image_speed_window_ms) {
+    // A sparse surface: too few blocks fill within the window, and an unknown speed reads as
+    // still. A hold that began on it ends when the events since it began show motion over a
+    // longer window and the IMU confirms that the motion changed (drifting caustics show motion
+    // at a stop too); the longer windows then measure the speed until the normal one does again
+    // or they show a stop (docs/pipeline.md, "Sparse surfaces").
+    const double first = 2.0 * o.image_speed_window_ms;
+    double longest = o.image_speed_max_window_ms;
+    const bool in_hold = hold_since_ns_ >= 0;
+    if (!sparse_motion_ && in_hold)
+      longest = std::min(longest, to_seconds(t_ref_ns - hold_since_ns_) * 1e3);
+    if (sparse_motion_ || (in_hold && longest >= first && imu_change_.changed().value_or(false))) {
+      const auto w = ts_left_.normal_speed_widening(t_ref_ns, first, longest, o.image_speed_step,
+                                                    o.image_speed_min_samples);
+      const double speed = w ? w->first.median_px_s : -1.0;
+      sparse_motion_ = speed >= o.still_speed_px_s;
+      if (sparse_motion_) image_speed_px_s_ = speed;
+    }
+  }
   speed_measured_ = speed_measured_ || v.has_value();
   hold_speed_px_s_ = -1.0;
   if (hold_since_ns_ >= 0 && o.still_from_tracks) {
@@ -181,6 +213,7 @@ void Odometry::integrate_events(const StereoEventPacket& packet, FrameOutput& ou
   ts_right_.update(kept_);
   out.kept_right = static_cast<int>(kept_.size());
   imu_pending_.insert(imu_pending_.end(), packet.imu.begin(), packet.imu.end());
+  if (config_.backend.use_imu) imu_change_.add(packet.imu);
   if (config_.backend.use_imu && !packet.imu.empty()) {
     double w = 0.0;
     for (const auto& m : packet.imu) w = std::max(w, m.gyro.norm());

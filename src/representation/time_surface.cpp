@@ -344,6 +344,14 @@ std::optional<TimeSurface::NormalSpeed> TimeSurface::normal_speed(TimeNs t_ref_n
   return NormalSpeed{static_cast<double>(ties[static_cast<std::size_t>(pos)]), count};
 }
 
+std::optional<std::pair<TimeSurface::NormalSpeed, double>> TimeSurface::normal_speed_widening(
+    TimeNs t_ref_ns, double window_ms, double max_window_ms, int step, int min_samples) const {
+  for (double w = window_ms;; w *= 2.0) {
+    if (auto v = normal_speed(t_ref_ns, w, step, min_samples)) return std::make_pair(*v, w);
+    if (2.0 * w > max_window_ms) return std::nullopt;
+  }
+}
+
 void TimeSurface::clear() {
   std::fill(on_.begin(), on_.end(), kNever);
   std::fill(off_.begin(), off_.end(), kNever);

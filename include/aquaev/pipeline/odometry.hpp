@@ -13,6 +13,7 @@
 #include "aquaev/core/types.hpp"
 #include "aquaev/frontend/frontend.hpp"
 #include "aquaev/pipeline/config.hpp"
+#include "aquaev/pipeline/imu_change.hpp"
 #include "aquaev/pipeline/map_archive.hpp"
 #include "aquaev/representation/event_filter.hpp"
 #include "aquaev/representation/tau_controller.hpp"
@@ -124,6 +125,8 @@ class Odometry {
   /// First packet of the last hold, until a tracked frame after it gives a tracks' speed.
   TimeNs hold_since_ns_ = -1;
   bool hold_measured_ = false;      ///< the last hold began on a measured low speed (a stop)
+  ImuChangeTest imu_change_;        ///< whether the IMU shows a change of motion
+  bool sparse_motion_ = false;      ///< moving on a sparse surface: the speed from longer windows
   double hold_speed_px_s_ = -1.0;   ///< normal speed over the events since the hold began
   double track_speed_px_s_ = -1.0;  ///< tracks' median flow at the last tracked frame [px/s]
   TimeNs last_track_ns_ = -1;       ///< time of the last tracked frame

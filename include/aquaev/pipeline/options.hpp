@@ -37,6 +37,23 @@ struct PipelineOptions {
   /// within image_speed_window_ms [ms], every image_speed_step-th pixel, unknown below
   /// image_speed_min_samples qualifying pixels.
   double image_speed_window_ms = 300.0;
+  /// Sparse surfaces (dim or turbid water, weak texture; docs/pipeline.md, "Sparse surfaces"):
+  /// too few 3x3 blocks fill within image_speed_window_ms for a speed, an unknown speed counts as
+  /// still, and a vehicle resuming after a stop, or cruising, was held for seconds. With the IMU,
+  /// a hold ends when windows of 2x, 4x ... image_speed_window_ms up to
+  /// image_speed_max_window_ms [ms] over the events since the hold began show motion
+  /// (>= still_speed_px_s) *and* the IMU shows a change of motion (imu_change_window_s,
+  /// imu_change_chi2): drifting caustics show motion to the camera at a stop too, but the IMU
+  /// is steady there. The longer windows then give the speed until the normal one does again or
+  /// they show a stop. Without an IMU, or below 2 x image_speed_window_ms, it is off.
+  double image_speed_max_window_ms = 1200.0;
+  /// The IMU change test (pipeline::ImuChangeTest): two consecutive windows of
+  /// imu_change_window_s [s]; their mean angular rates or mean specific forces differ by more
+  /// than the calibrated white noise allows when the chi-square(3) statistic exceeds
+  /// imu_change_chi2 (16.27: 99.9 %). It can confirm a change of motion, never rest (a steady
+  /// glide reads as steady).
+  double imu_change_window_s = 0.25;
+  double imu_change_chi2 = 16.27;
   int image_speed_step = 2;
   int image_speed_min_samples = 50;
   /// Standstill (docs/pipeline.md, "Holding still"): while the image speed is below
@@ -75,6 +92,9 @@ struct PipelineOptions {
     v("metric_every_frame", metric_every_frame);
     v("bayes_opt_on_reinit", bayes_opt_on_reinit);
     v("image_speed_window_ms", image_speed_window_ms, params::positive());
+    v("image_speed_max_window_ms", image_speed_max_window_ms, params::positive());
+    v("imu_change_window_s", imu_change_window_s, params::positive());
+    v("imu_change_chi2", imu_change_chi2, params::positive());
     v("image_speed_step", image_speed_step, params::in(1, 16));
     v("image_speed_min_samples", image_speed_min_samples, params::at_least(1));
     v("hold_when_still", hold_when_still);

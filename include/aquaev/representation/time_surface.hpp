@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -90,6 +91,13 @@ class TimeSurface {
   /// Reuses a per-thread scratch buffer (no allocation per call).
   [[nodiscard]] std::optional<NormalSpeed> normal_speed(TimeNs t_ref_ns, double window_ms,
                                                         int step = 2, int min_samples = 50) const;
+  /// normal_speed over window_ms and, while too few pixels qualify, over twice, four times ...
+  /// the window up to max_window_ms (inclusive): on a sparse surface (dim or turbid water, weak
+  /// texture) few 3x3 blocks fill within a short window, and a lagged speed is better than
+  /// none. The second member is the window that gave the speed [ms].
+  [[nodiscard]] std::optional<std::pair<NormalSpeed, double>> normal_speed_widening(
+      TimeNs t_ref_ns, double window_ms, double max_window_ms, int step = 2,
+      int min_samples = 50) const;
   /// Forgets every event.
   void clear();
 

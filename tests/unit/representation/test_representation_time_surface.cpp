@@ -217,6 +217,43 @@ TEST(TimeSurface, NormalSpeedEqualsTheFloatMedian) {
   }
 }
 
+TEST(TimeSurface, NormalSpeedWideningMeasuresASparseSurface) {
+  // Vertical edges 24 px apart moving at 20 px/s in x; each pixel fires on a crossing with
+  // probability 0.5 (a weak edge in dim water). Over 300 ms an edge sweeps 6 px and few 3x3
+  // blocks have all nine pixels fired; over 1.2 s most pixels have been crossed.
+  constexpr TimeNs t0 = 1'700'000'000'000'000'000;
+  constexpr int kW = 346, kH = 260, kSpacing = 24;
+  constexpr double kSpeed = 20.0;  // px/s
+  TimeSurface ts(kW, kH);
+  std::mt19937_64 rng(11);
+  std::bernoulli_distribution fires(0.5);
+  const double duration_s = 2.0;
+  for (int x = 0; x < kW; ++x) {
+    // Edge k is at x = k * spacing + speed * t: it crosses column x at t = (x - k s) / speed.
+    for (int k = -kW / kSpacing - 4; k <= kW / kSpacing; ++k) {
+      const double t = (x - k * kSpacing) / kSpeed;
+      if (t < 0.0 || t > duration_s) continue;
+      for (int y = 0; y < kH; ++y)
+        if (fires(rng)) ts.update(ev(t0 + static_cast<TimeNs>(t * 1e9), x, y));
+    }
+  }
+  const TimeNs t_ref = t0 + static_cast<TimeNs>(duration_s * 1e9);
+  ASSERT_FALSE(ts.normal_speed(t_ref, 300.0).has_value());
+  // Off when the longest window is the first one.
+  EXPECT_FALSE(ts.normal_speed_widening(t_ref, 300.0, 300.0).has_value());
+  EXPECT_FALSE(ts.normal_speed_widening(t_ref, 300.0, 599.0).has_value());
+  const auto v = ts.normal_speed_widening(t_ref, 300.0, 1200.0);
+  ASSERT_TRUE(v.has_value());
+  EXPECT_GT(v->second, 300.0);
+  EXPECT_LE(v->second, 1200.0);
+  EXPECT_NEAR(v->first.median_px_s, kSpeed, 0.25 * kSpeed);
+  // Where the short window suffices it is the one used, with the same result.
+  const auto dense = ts.normal_speed_widening(t_ref, 1200.0, 4800.0);
+  ASSERT_TRUE(dense.has_value());
+  EXPECT_EQ(dense->second, 1200.0);
+  EXPECT_EQ(dense->first.median_px_s, ts.normal_speed(t_ref, 1200.0)->median_px_s);
+}
+
 TEST(Undistorter, IdentityForAnUndistortedCameraAndMovesPixelsOtherwise) {
   const PinholeRadtan ideal(40, 30, 30.0, 30.0, 19.5, 14.5);
   cv::Mat in(30, 40, CV_8UC1);
