@@ -170,13 +170,14 @@ ModeStats mode_stats(const std::vector<RobustRun>& runs, Mode mode) {
     if (r.coverage) coverage.push_back(*r.coverage);
   }
   s.ate_runs = static_cast<int>(ate.size());
-  s.ate_pct_median = median_of(ate);
-  s.ate_pct_p90 = percentile(ate, 0.9);
-  s.ate_pct_max = ate.empty() ? kNaN : *std::max_element(ate.begin(), ate.end());
-  s.ate_time_pct_median = median_of(ate_time);
-  s.ate_time_pct_p90 = percentile(ate_time, 0.9);
-  s.ate_time_pct_max =
-      ate_time.empty() ? kNaN : *std::max_element(ate_time.begin(), ate_time.end());
+  // Median, p90 and max of one ATE list (NaN when empty).
+  auto summarise = [](const std::vector<double>& v, double& median, double& p90, double& max) {
+    median = median_of(v);
+    p90 = percentile(v, 0.9);
+    max = v.empty() ? kNaN : *std::max_element(v.begin(), v.end());
+  };
+  summarise(ate, s.ate_pct_median, s.ate_pct_p90, s.ate_pct_max);
+  summarise(ate_time, s.ate_time_pct_median, s.ate_time_pct_p90, s.ate_time_pct_max);
   s.first_pose_s_median = median_of(first);
   s.coverage_median = median_of(coverage);
   return s;
@@ -192,9 +193,8 @@ std::string robustness_csv(const std::vector<SeedResult>& seeds) {
   std::string out = "seed";
   for (const auto& n : names) out += "," + n;
   out +=
-      ",mode,status,ate_pct,ate_time_pct,ate_rmse_m,path_length_m,coverage,reinitialisations,first_"
-      "pose_s,"
-      "fail_reason,backend_failures,exit_code,wall_s,realtime_factor,frames,poses,"
+      ",mode,status,ate_pct,ate_time_pct,ate_rmse_m,path_length_m,coverage,reinitialisations,"
+      "first_pose_s,fail_reason,backend_failures,exit_code,wall_s,realtime_factor,frames,poses,"
       "events_per_camera_per_s\n";
   for (const auto& s : seeds) {
     std::string params;

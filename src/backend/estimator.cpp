@@ -74,12 +74,8 @@ void Estimator::trim_imu(TimeNs t_imu_ns) {
 }
 
 std::unique_ptr<Preintegration> Estimator::integrate_to(TimeNs t_cam_ns, const Frame* prev) const {
-  ImuNoise noise = rig_.imu;
-  noise.acc_noise_density *= opt_.imu.noise_scale;
-  noise.gyro_noise_density *= opt_.imu.noise_scale;
-  noise.acc_random_walk *= opt_.imu.noise_scale;
-  noise.gyro_random_walk *= opt_.imu.noise_scale;
-  auto pre = std::make_unique<Preintegration>(prev->ba(), prev->bg(), noise);
+  auto pre = std::make_unique<Preintegration>(prev->ba(), prev->bg(),
+                                              rig_.imu.scaled(opt_.imu.noise_scale));
   integrate_samples(*pre, imu_, prev->t_ns + rig_.time_offset_ns, t_cam_ns + rig_.time_offset_ns);
   return pre;
 }

@@ -43,14 +43,6 @@ Config effective_config(Config config) {
   return config;
 }
 
-namespace {
-ImuNoise scaled_noise(ImuNoise noise, double scale) {
-  noise.acc_noise_density *= scale;
-  noise.gyro_noise_density *= scale;
-  return noise;
-}
-}  // namespace
-
 Odometry::Odometry(const Config& config, const StereoRig& rig)
     : config_(effective_config(config)),
       rig_(rig),
@@ -64,7 +56,7 @@ Odometry::Odometry(const Config& config, const StereoRig& rig)
       frontend_(config_.frontend, rig),
       estimator_(rig, config_.backend),
       archive_(static_cast<std::size_t>(config_.pipeline.map_archive_max_points)),
-      imu_change_(scaled_noise(rig.imu, config_.backend.imu.noise_scale),
+      imu_change_(rig.imu.scaled(config_.backend.imu.noise_scale),
                   config_.pipeline.imu_change_window_s, config_.pipeline.imu_change_chi2) {
   // Fixed-tau mode (the ablation baselines): no stage 1, no stage 2.
   if (!config_.pipeline.adaptive_tau) tau_->freeze();

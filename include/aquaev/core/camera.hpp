@@ -136,6 +136,16 @@ struct ImuNoise {
   double gyro_noise_density = 1.7e-4;  ///< [rad/s/sqrt(Hz)]
   double gyro_random_walk = 2.0e-5;    ///< [rad/s^2/sqrt(Hz)]
   double update_rate_hz = 1000.0;
+  /// The same IMU with every density and random walk multiplied by factor (the back end's
+  /// backend.imu.noise_scale).
+  [[nodiscard]] ImuNoise scaled(double factor) const {
+    ImuNoise n = *this;
+    n.acc_noise_density *= factor;
+    n.gyro_noise_density *= factor;
+    n.acc_random_walk *= factor;
+    n.gyro_random_walk *= factor;
+    return n;
+  }
   friend bool operator==(const ImuNoise&, const ImuNoise&) = default;
 };
 
