@@ -221,7 +221,7 @@ pipeline:
   metric_every_frame: true
   bayes_opt_on_reinit: true
   image_speed_window_ms: 300.0
-  image_speed_max_window_ms: 1200.0
+  image_speed_max_window_ms: 0.0
   imu_change_window_s: 0.25
   imu_change_chi2: 16.27
   image_speed_step: 2

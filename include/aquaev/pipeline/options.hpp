@@ -46,7 +46,10 @@ struct PipelineOptions {
   /// imu_change_chi2): drifting caustics show motion to the camera at a stop too, but the IMU
   /// is steady there. The longer windows then give the speed until the normal one does again or
   /// they show a stop. Without an IMU, or below 2 x image_speed_window_ms, it is off.
-  double image_speed_max_window_ms = 1200.0;
+  /// **Off by default (0)**: it helped on the development seeds (1200 ms: IMU p90 8.80 -> 5.00 %
+  /// and 6.68 -> 5.58 %) but not on the held-out ones (16000-16009 max 2.90 -> 3.34 %,
+  /// 17000-17005 max 8.98 -> 14.24 %), and the randomised sets decide.
+  double image_speed_max_window_ms = 0.0;
   /// The IMU change test (pipeline::ImuChangeTest): two consecutive windows of
   /// imu_change_window_s [s]; their mean angular rates or mean specific forces differ by more
   /// than the calibrated white noise allows when the chi-square(3) statistic exceeds
@@ -92,7 +95,7 @@ struct PipelineOptions {
     v("metric_every_frame", metric_every_frame);
     v("bayes_opt_on_reinit", bayes_opt_on_reinit);
     v("image_speed_window_ms", image_speed_window_ms, params::positive());
-    v("image_speed_max_window_ms", image_speed_max_window_ms, params::positive());
+    v("image_speed_max_window_ms", image_speed_max_window_ms, params::non_negative());
     v("imu_change_window_s", imu_change_window_s, params::positive());
     v("imu_change_chi2", imu_change_chi2, params::positive());
     v("image_speed_step", image_speed_step, params::in(1, 16));
